@@ -1,0 +1,32 @@
+"""The `muster` command: one typer app, one module per command group (muster/cmd_*.py).
+
+Each command is a thin parser around a plain function; errors for people become exit code 2 with
+a message on stderr (muster.errors), never a traceback unless --verbose.
+"""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(
+    name="muster",
+    help="Decentralized runtime for teams of heterogeneous robots (DPTSS over Zenoh).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _register() -> None:
+    # Command groups register themselves; the order here is the order in --help.
+    from . import cmd_bench, cmd_mission
+
+    cmd_mission.register(app)
+    cmd_bench.register(app)
+
+
+_register()
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,16 @@
+"""`muster bench ...`: benchmark commands. Each prints a table and writes JSON with --json.
+
+Performance targets are checked here, never by timed unit tests. Each benchmark lives in its own
+module (muster/bench_<name>.py) exposing `register(bench_app)`.
+"""
+
+from __future__ import annotations
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    bench_app = typer.Typer(help="Benchmarks: print a table, write JSON (--json FILE).",
+                            no_args_is_help=True)
+    # One line per benchmark module; keep alphabetical.
+    app.add_typer(bench_app, name="bench")

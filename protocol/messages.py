@@ -1,0 +1,320 @@
+"""Protocol v1 message types (DESIGN.md §4, docs/protocol.md).
+
+Every message on the wire is an `Envelope` around exactly one body type below. Bodies are frozen
+dataclasses; the codec (`protocol.codec`) derives its strict validation from the field types and
+from the constraints given in each field's metadata (`num(...)`, `text(...)`, `items(...)`), so
+this module is the single source of truth for the wire vocabulary.
+
+Versioning rule (docs/protocol.md §Versions): within major version 1 new fields are only ever
+added with a default, and no existing field changes type or meaning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+PROTOCOL_MAJOR = 1
+PROTOCOL_MINOR = 0
+PROTOCOL_VERSION: tuple[int, int] = (PROTOCOL_MAJOR, PROTOCOL_MINOR)
+
+# Bounds shared by every message: generous for real use, tight enough that a hostile peer cannot
+# make a receiver allocate without limit.
+MAX_ID_LEN = 64
+MAX_TEXT_LEN = 256
+MAX_LIST_LEN = 4096
+MAX_TIME = 1e9  # seconds; sim and wall times and deadlines stay below this
+MAX_WALL_TIME = 1e11
+
+
+def num(lo: float | None = None, hi: float | None = None, *, finite: bool = True) -> Any:
+    """Field constraint for a float or int: inclusive bounds, and NaN/inf refused unless finite=False."""
+    return field(metadata={"lo": lo, "hi": hi, "finite": finite})
+
+
+def num_default(default: float, lo: float | None = None, hi: float | None = None) -> Any:
+    return field(default=default, metadata={"lo": lo, "hi": hi, "finite": True})
+
+
+def ident(default: Any = ...) -> Any:
+    """Field constraint: an identifier (robot, task, auction, object id) as in `protocol.keys`."""
+    if default is ...:
+        return field(metadata={"ident": True})
+    return field(default=default, metadata={"ident": True})
+
+
+def text(default: str = "", max_len: int = MAX_TEXT_LEN) -> Any:
+    return field(default=default, metadata={"max_len": max_len})
+
+
+def items(default: Any = (), max_len: int = MAX_LIST_LEN) -> Any:
+    """Field constraint for a tuple: at most max_len elements."""
+    return field(default=default, metadata={"max_len": max_len})
+
+
+# --------------------------------------------------------------------------------------------
+# Enumerations are plain strings on the wire; the allowed values are listed here and checked.
+
+ROBOT_STATES = ("idle", "auctioning", "bidding", "forming", "travelling", "executing",
+                "charging", "boarded", "stopped")
+TASK_EVENT_STATES = ("started", "progress", "achieved", "blocked", "interrupted", "failed")
+LEAVE_REASONS = ("withdrawn", "declined", "yield", "disband", "done", "lost", "timeout")
+NO_BID_REASONS = ("busy", "unsuitable", "committed", "battery", "withdrawn", "other")
+COMMAND_KINDS = ("goto", "push", "grip", "release", "dock", "undock", "dwell", "inspect",
+                 "board", "alight", "stop")
+FAULT_KINDS = ("stop_body", "resume_body", "degrade", "displace", "drain")
+NODE_ROLES = ("agent", "world", "monitor", "launcher")
+
+
+# --------------------------------------------------------------------------------------------
+# Nested value types
+
+
+@dataclass(frozen=True)
+class Role:
+    """One role of a task: `count` robots, each having every capability in `caps`."""
+
+    caps: tuple[str, ...] = items(max_len=16)
+    count: int = num(1, 1000)
+
+
+@dataclass(frozen=True)
+class Member:
+    """A coalition member: robot id, index of the role it fills, and the cost it bid."""
+
+    robot: str = ident()
+    role: int = num(0, 1000)
+    cost: float = num(0.0, MAX_TIME)
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """A robot body as the world sees it (one entry of `WorldState`)."""
+
+    id: str = ident()
+    x: float = num(-1e6, 1e6)
+    y: float = num(-1e6, 1e6)
+    theta: float = num(-1e3, 1e3)
+    battery: float = num(0.0, 1e9)
+    speed: float = num_default(0.0, 0.0, 1e6)
+    task: str = text(max_len=MAX_ID_LEN)  # task the body is working on, "" when none
+    carrying: str = text(max_len=MAX_ID_LEN)  # held object id, "" when none
+    carrier: str = text(max_len=MAX_ID_LEN)  # robot this one is boarded on, "" when none
+    stopped: bool = False  # body stopped by a fault or an empty battery
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    """A box or item as the world sees it."""
+
+    id: str = ident()
+    x: float = num(-1e6, 1e6)
+    y: float = num(-1e6, 1e6)
+    theta: float = num_default(0.0, -1e3, 1e3)
+    held_by: str = text(max_len=MAX_ID_LEN)
+
+
+@dataclass(frozen=True)
+class TaskBelief:
+    """What a node believes about one task (inside a `Snapshot`)."""
+
+    task: str = ident()
+    state: str = text(max_len=32)  # one of agent.tasks states, e.g. "achieved", "executing"
+    auction_id: str = text(max_len=MAX_ID_LEN)
+    coalition: tuple[Member, ...] = items(max_len=1000)
+    start: float = num_default(-1.0, -1.0, MAX_TIME)
+    end: float = num_default(-1.0, -1.0, MAX_TIME)
+    reqno: int = num_default(0, 0, 1000)
+
+
+# --------------------------------------------------------------------------------------------
+# Bodies. `TYPE` is the envelope's type string; `KIND` is the key family (protocol.keys).
+
+
+@dataclass(frozen=True)
+class Status:
+    """Periodic and on-change robot status; doubles as the application heartbeat."""
+
+    TYPE: ClassVar[str] = "status"
+    robot: str = ident()
+    x: float = num(-1e6, 1e6)
+    y: float = num(-1e6, 1e6)
+    theta: float = num(-1e3, 1e3)
+    battery: float = num(0.0, 1e9)
+    state: str = text(max_len=32)  # one of ROBOT_STATES
+    task: str = text(max_len=MAX_ID_LEN)  # current task id, "" when none
+    role: int = num_default(-1, -1, 1000)  # role index in that task, -1 when none
+    strategy: str = text(max_len=32)
+    auction_id: str = text(max_len=MAX_ID_LEN)
+    achieved: int = num_default(0, 0, 1_000_000)  # tasks this robot believes achieved
+
+
+@dataclass(frozen=True)
+class Intent:
+    """'I intend to execute this task' (reqno = 1 without an auction), with my cost."""
+
+    TYPE: ClassVar[str] = "intent"
+    task: str = ident()
+    cost: float = num(0.0, MAX_TIME)
+    withdraw: bool = False  # True retracts an earlier intent
+
+
+@dataclass(frozen=True)
+class Auction:
+    """Call for bids (contract net). The auctioneer's own cost orders competing auctions."""
+
+    TYPE: ClassVar[str] = "auction"
+    task: str = ident()
+    auction_id: str = ident()
+    roles: tuple[Role, ...] = items(max_len=16)
+    deadline: float = num(0.0, MAX_TIME)  # sim time at which the round closes at the latest
+    cost: float = num(0.0, MAX_TIME)  # the auctioneer's own cost for the task
+    cancel: bool = False  # True withdraws the auction (a better competing auction won)
+
+
+@dataclass(frozen=True)
+class Bid:
+    """A bid for one auction: cost for filling `role` (busy robots bid from their current end point)."""
+
+    TYPE: ClassVar[str] = "bid"
+    task: str = ident()
+    auction_id: str = ident()
+    role: int = num(0, 1000)
+    cost: float = num(0.0, MAX_TIME)
+
+
+@dataclass(frozen=True)
+class NoBid:
+    """Explicit refusal to bid, so a round can close as soon as every suitable robot answered."""
+
+    TYPE: ClassVar[str] = "no_bid"
+    task: str = ident()
+    auction_id: str = ident()
+    reason: str = text(max_len=32)  # one of NO_BID_REASONS
+
+
+@dataclass(frozen=True)
+class Award:
+    """The auctioneer's decision: the coalition that will execute the task."""
+
+    TYPE: ClassVar[str] = "award"
+    task: str = ident()
+    auction_id: str = ident()
+    members: tuple[Member, ...] = items(max_len=1000)
+
+
+@dataclass(frozen=True)
+class Join:
+    """An awardee confirms membership of the coalition (and re-announces it when present)."""
+
+    TYPE: ClassVar[str] = "join"
+    task: str = ident()
+    auction_id: str = ident()
+    role: int = num(0, 1000)
+    ready: bool = False  # True once the robot is at the task and ready for the synchronised start
+
+
+@dataclass(frozen=True)
+class Leave:
+    """A robot leaves a coalition (declined award, yield, disband, task done...)."""
+
+    TYPE: ClassVar[str] = "leave"
+    task: str = ident()
+    auction_id: str = text(max_len=MAX_ID_LEN)
+    reason: str = text(max_len=32)  # one of LEAVE_REASONS
+
+
+@dataclass(frozen=True)
+class TaskEvent:
+    """Physical task state from the world (the only authority on achievement)."""
+
+    TYPE: ClassVar[str] = "task_event"
+    task: str = ident()
+    state: str = text(max_len=32)  # one of TASK_EVENT_STATES
+    progress: float = num(0.0, 1.0)
+    remaining: float = num_default(0.0, 0.0, 1e9)  # what is left: seconds, metres or points
+    robots: tuple[str, ...] = items(max_len=1000)  # robots the world counts as working on it
+    reqno: int = num_default(0, 0, 1000)  # >0: the world's new estimate of robots needed
+    detail: str = text()
+
+
+@dataclass(frozen=True)
+class WorldState:
+    """Poses and object states at a fixed sim-time rate (telemetry, DROP QoS)."""
+
+    TYPE: ClassVar[str] = "world_state"
+    time: float = num(0.0, MAX_TIME)
+    robots: tuple[RobotState, ...] = items()
+    objects: tuple[ObjectState, ...] = items()
+    speed: float = num_default(1.0, 0.0, 1e6)  # sim seconds per wall second
+
+
+@dataclass(frozen=True)
+class Command:
+    """A body command from an agent to its own body in the world."""
+
+    TYPE: ClassVar[str] = "command"
+    robot: str = ident()
+    kind: str = text(max_len=16)  # one of COMMAND_KINDS
+    task: str = text(max_len=MAX_ID_LEN)
+    x: float = num_default(0.0, -1e6, 1e6)
+    y: float = num_default(0.0, -1e6, 1e6)
+    target: str = text(max_len=MAX_ID_LEN)  # object, zone, charger or carrier id
+    duration: float = num_default(0.0, 0.0, MAX_TIME)
+
+
+@dataclass(frozen=True)
+class Fault:
+    """Fault injection for the world (launcher or operator): stop a body, degrade, displace."""
+
+    TYPE: ClassVar[str] = "fault"
+    kind: str = text(max_len=16)  # one of FAULT_KINDS
+    target: str = ident()  # robot or object id
+    capability: str = text(max_len=MAX_ID_LEN)
+    value: float = num_default(0.0, -1e6, 1e6)  # new rating, or battery to drain
+    x: float = num_default(0.0, -1e6, 1e6)
+    y: float = num_default(0.0, -1e6, 1e6)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """Reply to `get snapshot/*`: a node's current beliefs, for a restarted process."""
+
+    TYPE: ClassVar[str] = "snapshot"
+    node: str = ident()
+    role: str = text(max_len=16)  # one of NODE_ROLES
+    time: float = num(0.0, MAX_TIME)
+    tasks: tuple[TaskBelief, ...] = items()
+    alive: tuple[str, ...] = items()  # nodes it believes alive
+    status: tuple[Status, ...] = items(max_len=1000)  # latest status per robot it knows
+
+
+@dataclass(frozen=True)
+class MissionDoc:
+    """Reply to `get mission`: the mission definition as TOML text."""
+
+    TYPE: ClassVar[str] = "mission"
+    mission: str = ident()
+    toml: str = text(max_len=4_000_000)
+    robots: tuple[str, ...] = items()  # robot ids of this run's fleet
+
+
+Body = (Status | Intent | Auction | Bid | NoBid | Award | Join | Leave | TaskEvent | WorldState
+        | Command | Fault | Snapshot | MissionDoc)
+
+BODY_TYPES: tuple[type, ...] = (Status, Intent, Auction, Bid, NoBid, Award, Join, Leave, TaskEvent,
+                                WorldState, Command, Fault, Snapshot, MissionDoc)
+BODY_BY_TYPE: dict[str, type] = {cls.TYPE: cls for cls in BODY_TYPES}
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """The common wrapper of every message (docs/protocol.md §Envelope)."""
+
+    version: tuple[int, int]
+    type: str
+    sender: str
+    seq: int
+    sim_time: float
+    wall_time: float
+    body: Body
