@@ -26,7 +26,7 @@ class KeyError_(ValueError):
 
 def valid_id(value: object) -> bool:
     """True when `value` is a usable id: 1–64 chars of [A-Za-z0-9_.-], not starting with . or -."""
-    return isinstance(value, str) and _ID_RE.match(value) is not None
+    return isinstance(value, str) and _ID_RE.fullmatch(value) is not None
 
 
 def check_id(value: object, what: str = "id") -> str:

@@ -70,7 +70,7 @@ NODE_ROLES = ("agent", "world", "monitor", "launcher")
 # Nested value types
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Role:
     """One role of a task: `count` robots, each having every capability in `caps`."""
 
@@ -78,7 +78,7 @@ class Role:
     count: int = num(1, 1000)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Member:
     """A coalition member: robot id, index of the role it fills, and the cost it bid."""
 
@@ -87,7 +87,7 @@ class Member:
     cost: float = num(0.0, MAX_TIME)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobotState:
     """A robot body as the world sees it (one entry of `WorldState`)."""
 
@@ -103,7 +103,7 @@ class RobotState:
     stopped: bool = False  # body stopped by a fault or an empty battery
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ObjectState:
     """A box or item as the world sees it."""
 
@@ -114,7 +114,7 @@ class ObjectState:
     held_by: str = text(max_len=MAX_ID_LEN)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TaskBelief:
     """What a node believes about one task (inside a `Snapshot`)."""
 
@@ -131,7 +131,7 @@ class TaskBelief:
 # Bodies. `TYPE` is the envelope's type string; `KIND` is the key family (protocol.keys).
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Status:
     """Periodic and on-change robot status; doubles as the application heartbeat."""
 
@@ -149,7 +149,7 @@ class Status:
     achieved: int = num_default(0, 0, 1_000_000)  # tasks this robot believes achieved
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Intent:
     """'I intend to execute this task' (reqno = 1 without an auction), with my cost."""
 
@@ -159,7 +159,7 @@ class Intent:
     withdraw: bool = False  # True retracts an earlier intent
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Auction:
     """Call for bids (contract net). The auctioneer's own cost orders competing auctions."""
 
@@ -172,7 +172,7 @@ class Auction:
     cancel: bool = False  # True withdraws the auction (a better competing auction won)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Bid:
     """A bid for one auction: cost for filling `role` (busy robots bid from their current end point)."""
 
@@ -183,7 +183,7 @@ class Bid:
     cost: float = num(0.0, MAX_TIME)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class NoBid:
     """Explicit refusal to bid, so a round can close as soon as every suitable robot answered."""
 
@@ -193,7 +193,7 @@ class NoBid:
     reason: str = text(max_len=32)  # one of NO_BID_REASONS
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Award:
     """The auctioneer's decision: the coalition that will execute the task."""
 
@@ -203,7 +203,7 @@ class Award:
     members: tuple[Member, ...] = items(max_len=1000)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Join:
     """An awardee confirms membership of the coalition (and re-announces it when present)."""
 
@@ -214,7 +214,7 @@ class Join:
     ready: bool = False  # True once the robot is at the task and ready for the synchronised start
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Leave:
     """A robot leaves a coalition (declined award, yield, disband, task done...)."""
 
@@ -224,7 +224,7 @@ class Leave:
     reason: str = text(max_len=32)  # one of LEAVE_REASONS
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TaskEvent:
     """Physical task state from the world (the only authority on achievement)."""
 
@@ -238,7 +238,7 @@ class TaskEvent:
     detail: str = text()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WorldState:
     """Poses and object states at a fixed sim-time rate (telemetry, DROP QoS)."""
 
@@ -249,7 +249,7 @@ class WorldState:
     speed: float = num_default(1.0, 0.0, 1e6)  # sim seconds per wall second
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Command:
     """A body command from an agent to its own body in the world."""
 
@@ -263,7 +263,7 @@ class Command:
     duration: float = num_default(0.0, 0.0, MAX_TIME)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Fault:
     """Fault injection for the world (launcher or operator): stop a body, degrade, displace."""
 
@@ -276,7 +276,7 @@ class Fault:
     y: float = num_default(0.0, -1e6, 1e6)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Snapshot:
     """Reply to `get snapshot/*`: a node's current beliefs, for a restarted process."""
 
@@ -289,7 +289,7 @@ class Snapshot:
     status: tuple[Status, ...] = items(max_len=1000)  # latest status per robot it knows
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MissionDoc:
     """Reply to `get mission`: the mission definition as TOML text."""
 
@@ -307,8 +307,8 @@ BODY_TYPES: tuple[type, ...] = (Status, Intent, Auction, Bid, NoBid, Award, Join
 BODY_BY_TYPE: dict[str, type] = {cls.TYPE: cls for cls in BODY_TYPES}
 
 
-@dataclass(frozen=True)
-class Envelope:
+@dataclass(frozen=True, kw_only=True)
+class ENVELOPE_PLACEHOLDER:
     """The common wrapper of every message (docs/protocol.md §Envelope)."""
 
     version: tuple[int, int]
