@@ -2,8 +2,10 @@
 
 Every message on the wire is an `Envelope` around exactly one body type below. Bodies are frozen
 dataclasses; the codec (`protocol.codec`) derives its strict validation from the field types and
-from the constraints given in each field's metadata (`num(...)`, `text(...)`, `items(...)`), so
-this module is the single source of truth for the wire vocabulary.
+from the constraints given in each field's metadata (`num(...)`, `ident(...)`, `text(...)`,
+`items(...)`; enumerated strings carry `choices`), so this module is the single source of truth
+for the wire vocabulary. Bodies and nested types are keyword-only (`kw_only`): a required field
+may follow a defaulted one, and construction names every field it sets.
 
 Versioning rule (docs/protocol.md §Versions): within major version 1 new fields are only ever
 added with a default, and no existing field changes type or meaning.
@@ -37,19 +39,31 @@ def num_default(default: float, lo: float | None = None, hi: float | None = None
 
 
 def ident(default: Any = ...) -> Any:
-    """Field constraint: an identifier (robot, task, auction, object id) as in `protocol.keys`."""
+    """Field constraint: an identifier (robot, task, auction, object id) as in `protocol.keys`.
+
+    With default "", the empty string ("none") is accepted too.
+    """
     if default is ...:
         return field(metadata={"ident": True})
     return field(default=default, metadata={"ident": True})
 
 
-def text(default: str = "", max_len: int = MAX_TEXT_LEN) -> Any:
-    return field(default=default, metadata={"max_len": max_len})
+def text(default: str = "", max_len: int = MAX_TEXT_LEN,
+         choices: tuple[str, ...] | None = None) -> Any:
+    """Field constraint for a string: at most max_len characters; with `choices`, one of those
+    values (or the empty default, meaning "unset")."""
+    meta: dict[str, Any] = {"max_len": max_len}
+    if choices is not None:
+        meta["choices"] = choices
+    return field(default=default, metadata=meta)
 
 
-def items(default: Any = (), max_len: int = MAX_LIST_LEN) -> Any:
-    """Field constraint for a tuple: at most max_len elements."""
-    return field(default=default, metadata={"max_len": max_len})
+def items(default: Any = (), max_len: int = MAX_LIST_LEN, *, ident: bool = False,
+          item_max_len: int = MAX_TEXT_LEN) -> Any:
+    """Field constraint for a tuple: at most max_len elements. For a tuple of strings, each is an
+    id (`ident=True`) or at most `item_max_len` characters."""
+    return field(default=default,
+                 metadata={"max_len": max_len, "ident": ident, "item_max_len": item_max_len})
 
 
 # --------------------------------------------------------------------------------------------
@@ -74,7 +88,7 @@ NODE_ROLES = ("agent", "world", "monitor", "launcher")
 class Role:
     """One role of a task: `count` robots, each having every capability in `caps`."""
 
-    caps: tuple[str, ...] = items(max_len=16)
+    caps: tuple[str, ...] = items(max_len=16, item_max_len=MAX_ID_LEN)
     count: int = num(1, 1000)
 
 
@@ -97,9 +111,9 @@ class RobotState:
     theta: float = num(-1e3, 1e3)
     battery: float = num(0.0, 1e9)
     speed: float = num_default(0.0, 0.0, 1e6)
-    task: str = text(max_len=MAX_ID_LEN)  # task the body is working on, "" when none
-    carrying: str = text(max_len=MAX_ID_LEN)  # held object id, "" when none
-    carrier: str = text(max_len=MAX_ID_LEN)  # robot this one is boarded on, "" when none
+    task: str = ident("")  # task the body is working on, "" when none
+    carrying: str = ident("")  # held object id, "" when none
+    carrier: str = ident("")  # robot this one is boarded on, "" when none
     stopped: bool = False  # body stopped by a fault or an empty battery
 
 
@@ -111,7 +125,7 @@ class ObjectState:
     x: float = num(-1e6, 1e6)
     y: float = num(-1e6, 1e6)
     theta: float = num_default(0.0, -1e3, 1e3)
-    held_by: str = text(max_len=MAX_ID_LEN)
+    held_by: str = ident("")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -120,7 +134,7 @@ class TaskBelief:
 
     task: str = ident()
     state: str = text(max_len=32)  # one of agent.tasks states, e.g. "achieved", "executing"
-    auction_id: str = text(max_len=MAX_ID_LEN)
+    auction_id: str = ident("")
     coalition: tuple[Member, ...] = items(max_len=1000)
     start: float = num_default(-1.0, -1.0, MAX_TIME)
     end: float = num_default(-1.0, -1.0, MAX_TIME)
@@ -141,11 +155,11 @@ class Status:
     y: float = num(-1e6, 1e6)
     theta: float = num(-1e3, 1e3)
     battery: float = num(0.0, 1e9)
-    state: str = text(max_len=32)  # one of ROBOT_STATES
-    task: str = text(max_len=MAX_ID_LEN)  # current task id, "" when none
+    state: str = text(max_len=32, choices=ROBOT_STATES)
+    task: str = ident("")  # current task id, "" when none
     role: int = num_default(-1, -1, 1000)  # role index in that task, -1 when none
     strategy: str = text(max_len=32)
-    auction_id: str = text(max_len=MAX_ID_LEN)
+    auction_id: str = ident("")
     achieved: int = num_default(0, 0, 1_000_000)  # tasks this robot believes achieved
 
 
@@ -190,7 +204,7 @@ class NoBid:
     TYPE: ClassVar[str] = "no_bid"
     task: str = ident()
     auction_id: str = ident()
-    reason: str = text(max_len=32)  # one of NO_BID_REASONS
+    reason: str = text(max_len=32, choices=NO_BID_REASONS)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -220,8 +234,8 @@ class Leave:
 
     TYPE: ClassVar[str] = "leave"
     task: str = ident()
-    auction_id: str = text(max_len=MAX_ID_LEN)
-    reason: str = text(max_len=32)  # one of LEAVE_REASONS
+    auction_id: str = ident("")
+    reason: str = text(max_len=32, choices=LEAVE_REASONS)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -230,10 +244,10 @@ class TaskEvent:
 
     TYPE: ClassVar[str] = "task_event"
     task: str = ident()
-    state: str = text(max_len=32)  # one of TASK_EVENT_STATES
+    state: str = text(max_len=32, choices=TASK_EVENT_STATES)
     progress: float = num(0.0, 1.0)
     remaining: float = num_default(0.0, 0.0, 1e9)  # what is left: seconds, metres or points
-    robots: tuple[str, ...] = items(max_len=1000)  # robots the world counts as working on it
+    robots: tuple[str, ...] = items(max_len=1000, ident=True)  # robots the world counts on it
     reqno: int = num_default(0, 0, 1000)  # >0: the world's new estimate of robots needed
     detail: str = text()
 
@@ -255,11 +269,11 @@ class Command:
 
     TYPE: ClassVar[str] = "command"
     robot: str = ident()
-    kind: str = text(max_len=16)  # one of COMMAND_KINDS
-    task: str = text(max_len=MAX_ID_LEN)
+    kind: str = text(max_len=16, choices=COMMAND_KINDS)
+    task: str = ident("")
     x: float = num_default(0.0, -1e6, 1e6)
     y: float = num_default(0.0, -1e6, 1e6)
-    target: str = text(max_len=MAX_ID_LEN)  # object, zone, charger or carrier id
+    target: str = ident("")  # object, zone, charger or carrier id
     duration: float = num_default(0.0, 0.0, MAX_TIME)
 
 
@@ -268,7 +282,7 @@ class Fault:
     """Fault injection for the world (launcher or operator): stop a body, degrade, displace."""
 
     TYPE: ClassVar[str] = "fault"
-    kind: str = text(max_len=16)  # one of FAULT_KINDS
+    kind: str = text(max_len=16, choices=FAULT_KINDS)
     target: str = ident()  # robot or object id
     capability: str = text(max_len=MAX_ID_LEN)
     value: float = num_default(0.0, -1e6, 1e6)  # new rating, or battery to drain
@@ -282,10 +296,10 @@ class Snapshot:
 
     TYPE: ClassVar[str] = "snapshot"
     node: str = ident()
-    role: str = text(max_len=16)  # one of NODE_ROLES
+    role: str = text(max_len=16, choices=NODE_ROLES)
     time: float = num(0.0, MAX_TIME)
     tasks: tuple[TaskBelief, ...] = items()
-    alive: tuple[str, ...] = items()  # nodes it believes alive
+    alive: tuple[str, ...] = items(ident=True)  # nodes it believes alive
     status: tuple[Status, ...] = items(max_len=1000)  # latest status per robot it knows
 
 
@@ -296,7 +310,7 @@ class MissionDoc:
     TYPE: ClassVar[str] = "mission"
     mission: str = ident()
     toml: str = text(max_len=4_000_000)
-    robots: tuple[str, ...] = items()  # robot ids of this run's fleet
+    robots: tuple[str, ...] = items(ident=True)  # robot ids of this run's fleet
 
 
 Body = (Status | Intent | Auction | Bid | NoBid | Award | Join | Leave | TaskEvent | WorldState
@@ -307,14 +321,14 @@ BODY_TYPES: tuple[type, ...] = (Status, Intent, Auction, Bid, NoBid, Award, Join
 BODY_BY_TYPE: dict[str, type] = {cls.TYPE: cls for cls in BODY_TYPES}
 
 
-@dataclass(frozen=True, kw_only=True)
-class ENVELOPE_PLACEHOLDER:
+@dataclass(frozen=True)
+class Envelope:
     """The common wrapper of every message (docs/protocol.md §Envelope)."""
 
-    version: tuple[int, int]
-    type: str
-    sender: str
-    seq: int
-    sim_time: float
-    wall_time: float
+    version: tuple[int, int] = field(metadata={"lo": 0, "hi": 0xFFFF})  # [major, minor]
+    type: str = field(metadata={"choices": tuple(BODY_BY_TYPE)})  # the body's TYPE
+    sender: str = field(metadata={"ident": True})  # node id; must match the key's publisher
+    seq: int = field(metadata={"lo": 0, "hi": 2**63 - 1})  # per-sender, +1 per message
+    sim_time: float = field(metadata={"lo": 0.0, "hi": MAX_TIME, "finite": True})
+    wall_time: float = field(metadata={"lo": 0.0, "hi": MAX_WALL_TIME, "finite": True})  # unix s
     body: Body
