@@ -172,6 +172,7 @@ class Mission:
     description: str = ""
     zero_travel: bool = False  # all work at one place: travel costs are zero (PSPLIB import)
     source: str = ""  # file it was loaded from, for messages
+    start_zone: str = ""  # zone robots start in when poses are spread ([fleet] start; --robots)
 
     @cached_property
     def task_by_id(self) -> dict[str, Task]:
