@@ -50,8 +50,17 @@ class Checker:
         return f"[0, 0]..[{self.m.arena.width:g}, {self.m.arena.height:g}]"
 
     def inside(self, where: str, p: tuple[float, ...]) -> None:
-        if self.ctx.arena_ok and not self.m.arena.inside(p[0], p[1]):
+        """Report a position outside the arena or inside an obstacle."""
+        if not self.ctx.arena_ok:
+            return
+        if not self.m.arena.inside(p[0], p[1]):
             self.add(where, f"position [{p[0]:g}, {p[1]:g}] is outside the arena {self.arena_text}")
+            return
+        for k, o in enumerate(self.m.arena.obstacles):
+            if o.contains(p[0], p[1]):
+                self.add(where, f"position [{p[0]:g}, {p[1]:g}] is inside arena.obstacles[{k}] "
+                                f"[{o.xmin:g}, {o.ymin:g}, {o.xmax:g}, {o.ymax:g}]")
+                return
 
 
 def names(items: Iterable[str]) -> str:

@@ -1,0 +1,171 @@
+"""Random missions for tests and benchmarks: valid by construction, identical for one seed.
+
+`random_mission` mixes task types over a random DAG (each task depends on up to three earlier
+ones) with a fleet of three robot types whose capabilities overlap the way the paper's missions
+do (file 000: grippers carry, cameras inspect, everyone pushes). `warehouse_like` is Fig. 1 of
+file 000: items scattered over the arena, each picked up and delivered to the centre.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Sequence
+
+from protocol.messages import Role
+
+from .fleet import counted_robots
+from .model import Arena, Battery, Box, Charger, Item, Mission, Rect, RobotType, Task, Zone
+from .validate import check_mission
+from .validate_tasks import GRAVITY
+
+KINDS = ("push", "carry", "inspect", "dwell")
+ALL_KINDS = ("push", "carry", "inspect", "dwell", "recharge", "board")
+
+TYPES = {
+    "gripper": RobotType("gripper", {"grip": 1.0, "push": 0.8}, speed=0.8, force=25.0),
+    "pusher": RobotType("pusher", {"push": 1.0}, speed=0.6, force=30.0, radius=0.3, mass=15.0),
+    "scout": RobotType("scout", {"camera": 1.0, "push": 0.4}, speed=1.0, force=15.0,
+                       radius=0.2, mass=6.0),
+}
+NEEDS = {"push": "push", "carry": "grip", "inspect": "camera", "dwell": "push",
+         "recharge": "push", "board": "camera"}  # a capability each kind cannot do without
+
+
+def _role(caps: tuple[str, ...], count: int) -> Role:
+    return Role(caps=caps, count=count)
+
+
+def _type_counts(n_robots: int) -> dict[str, int]:
+    """Robots dealt to gripper, pusher, scout in turn (r1 gripper, r2 pusher, r3 scout, ...)."""
+    names = list(TYPES)
+    return {t: len(range(i, n_robots, len(names))) for i, t in enumerate(names)
+            if len(range(i, n_robots, len(names)))}
+
+
+class _Gen:
+    def __init__(self, rng: random.Random, arena: Arena, counts: dict[str, int], max_reqno: int):
+        self.rng, self.arena, self.counts, self.max_reqno = rng, arena, counts, max_reqno
+        self.boxes: list[Box] = []
+        self.items: list[Item] = []
+
+    def capable(self, cap: str) -> list[str]:
+        return [t for t in self.counts if TYPES[t].has(cap)]
+
+    def how_many(self, cap: str, bias_one: bool = False) -> int:
+        avail = sum(self.counts[t] for t in self.capable(cap))
+        top = max(1, min(self.max_reqno, avail))
+        if bias_one and self.rng.random() < 0.7:
+            return 1
+        return self.rng.randint(1, top)
+
+    def spot(self) -> tuple[float, float]:
+        w, h = self.arena.width, self.arena.height
+        return (round(self.rng.uniform(1.0, w - 1.0), 2), round(self.rng.uniform(1.0, h - 1.0), 2))
+
+    def zone(self) -> str:
+        return self.rng.choice(self.arena.zones).id
+
+    def task(self, tid: str, kind: str, deps: tuple[str, ...]) -> Task:
+        if kind == "push":
+            k = self.how_many("push")
+            weakest = min(TYPES[t].force for t in self.capable("push"))
+            friction = 0.5
+            mass = round(0.8 * k * weakest / (GRAVITY * friction), 2)  # any k pushers suffice
+            self.boxes.append(Box(f"box-{tid}", self.spot(), (0.6, 0.6), mass, friction))
+            return Task(tid, "push", (_role(("push",), k),), deps, object=f"box-{tid}",
+                        target=self.zone())
+        if kind == "carry":
+            self.items.append(Item(f"item-{tid}", self.spot()))
+            return Task(tid, "carry", (_role(("grip",), self.how_many("grip", True)),), deps,
+                        object=f"item-{tid}", target=self.zone())
+        if kind == "inspect":
+            pts = tuple(self.spot() for _ in range(self.rng.randint(1, 3)))
+            return Task(tid, "inspect", (_role(("camera",), self.how_many("camera", True)),), deps,
+                        points=pts, duration=float(self.rng.randint(1, 3)))
+        if kind == "recharge":
+            return Task(tid, "recharge", (_role((), 1),), deps,
+                        target=self.rng.choice(self.arena.chargers).id)
+        if kind == "board":
+            return Task(tid, "board", (_role(("grip",), 1), _role(("camera",), 1)), deps,
+                        target=self.zone())
+        return self.dwell(tid, deps)
+
+    def dwell(self, tid: str, deps: tuple[str, ...]) -> Task:
+        caps = sorted({c for t in self.counts for c in TYPES[t].capabilities})
+        if {"grip", "camera"} <= set(caps) and self.rng.random() < 0.25:
+            # Two roles drawn from disjoint types: a gripper crew and a camera.
+            roles = (_role(("grip",), self.how_many("grip", True)), _role(("camera",), 1))
+        else:
+            cap = self.rng.choice(caps)
+            roles = (_role((cap,), self.how_many(cap)),)
+        return Task(tid, "dwell", roles, deps, location=self.spot(),
+                    duration=float(self.rng.randint(2, 10)))
+
+
+def random_mission(n_tasks: int, n_robots: int, *, seed: int, kinds: Sequence[str] = KINDS,
+                   arena: tuple[float, float] = (20.0, 20.0), max_reqno: int = 3) -> Mission:
+    """A valid random mission: `n_tasks` tasks of `kinds` over a random DAG, `n_robots` robots.
+
+    Kinds the fleet cannot do (e.g. inspect without a scout when n_robots < 3) are left out;
+    raises ValueError when none remains or an argument is out of range.
+    """
+    if n_tasks < 1 or n_robots < 1 or max_reqno < 1:
+        raise ValueError("n_tasks, n_robots and max_reqno must be at least 1")
+    unknown = set(kinds) - set(ALL_KINDS)
+    if unknown:
+        raise ValueError(f"unknown task kinds {sorted(unknown)}: use {', '.join(ALL_KINDS)}")
+    rng = random.Random(seed)
+    counts = _type_counts(n_robots)
+    present = {c for t in counts for c in TYPES[t].capabilities}
+    usable = [k for k in kinds if NEEDS[k] in present and (k != "board" or "grip" in present)]
+    if not usable:
+        raise ValueError(f"no task kind of {list(kinds)} is possible with {n_robots} robots")
+    w, h = arena
+    zones = (Zone("depot", Rect(w / 2 - 1, h / 2 - 1, w / 2 + 1, h / 2 + 1)),
+             Zone("west", Rect(0.0, h / 2 - 1, 1.5, h / 2 + 1)),
+             Zone("east", Rect(w - 1.5, h / 2 - 1, w, h / 2 + 1)))
+    chargers = (Charger("dock", (1.0, 1.0), 50.0),)
+    gen = _Gen(rng, Arena(w, h, zones, chargers), counts, max_reqno)
+    tasks: list[Task] = []
+    for i in range(n_tasks):
+        ndeps = min(i, rng.choice((0, 0, 1, 1, 2, 3)))
+        deps = tuple(sorted(rng.sample([t.id for t in tasks], ndeps)))
+        tasks.append(gen.task(f"t{i + 1}", rng.choice(usable), deps))
+    avoid = [b.pos for b in gen.boxes] + [it.pos for it in gen.items]
+    mission = Mission(
+        id=f"random-{n_tasks}t-{n_robots}r-s{seed}", arena=gen.arena,
+        robot_types={t: TYPES[t] for t in counts},
+        robots=tuple(counted_robots(counts, gen.arena, None, avoid)), tasks=tuple(tasks),
+        boxes=tuple(gen.boxes), items=tuple(gen.items),
+        name=f"random mission ({n_tasks} tasks, {n_robots} robots, seed {seed})",
+        description="Generated by missions.generate.random_mission.")
+    return check_mission(mission)
+
+
+def warehouse_like(n_items: int, n_robots: int, seed: int) -> Mission:
+    """Fig. 1 of file 000: `n_items` items at random places, each carried to the central zone
+    by one gripper robot; no precedence between deliveries. Arena grows with the item count."""
+    if n_items < 1 or n_robots < 1:
+        raise ValueError("n_items and n_robots must be at least 1")
+    rng = random.Random(seed)
+    side = max(12.0, float(round(4.0 * n_items ** 0.5)))
+    c = side / 2
+    centre = Zone("centre", Rect(c - 1.0, c - 1.0, c + 1.0, c + 1.0))
+    items: list[Item] = []
+    while len(items) < n_items:
+        p = (round(rng.uniform(0.5, side - 0.5), 2), round(rng.uniform(0.5, side - 0.5), 2))
+        if max(abs(p[0] - c), abs(p[1] - c)) > 2.0:  # not already delivered
+            items.append(Item(f"item{len(items) + 1}", p, mass=0.5))
+    tasks = tuple(Task(f"deliver-{it.id}", "carry", (_role(("grip",), 1),), object=it.id,
+                       target="centre") for it in items)
+    gripper = RobotType("gripper", {"grip": 1.0, "push": 0.5}, speed=0.8, force=20.0,
+                        battery=Battery(capacity=600.0, move=1.0, work=0.2))
+    arena = Arena(side, side, (centre,), (Charger("dock", (0.5, 0.5), 40.0),))
+    mission = Mission(
+        id=f"warehouse-{n_items}i-{n_robots}r-s{seed}", arena=arena,
+        robot_types={"gripper": gripper},
+        robots=tuple(counted_robots({"gripper": n_robots}, arena, None, [i.pos for i in items])),
+        tasks=tasks, items=tuple(items),
+        name=f"warehouse ({n_items} items, {n_robots} robots, seed {seed})",
+        description="Pick up every item and deliver it to the centre (file 000, Fig. 1).")
+    return check_mission(mission)
