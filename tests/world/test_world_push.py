@@ -1,0 +1,104 @@
+"""Push physics: a heavy box needs k pushers because of friction, not because of a flag."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from missions.model import Box, Rect, Task, Zone
+from protocol.messages import Command
+from tests.world.builders import PUSHER, mission, role
+from world import WorldSim
+from world.space import G
+
+FORCE = PUSHER.force
+
+
+def push_sim(n_pushers: int, box_mass: float, friction: float = 0.5, seed: int = 0) -> WorldSim:
+    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=box_mass, friction=friction)
+    robots = [(f"r{i}", PUSHER, (3.0, 4.5 + 1.0 * i)) for i in range(n_pushers)]
+    m = mission(robots, boxes=[box], zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
+                tasks=[Task("p1", "push", (role("push", count=max(1, n_pushers)),),
+                            object="b1", target="goal")])
+    sim = WorldSim(m, seed=seed)
+    for rid, _, _ in robots:
+        assert sim.apply(Command(robot=rid, kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    return sim
+
+
+def box_xy(sim: WorldSim) -> tuple[float, float]:
+    b = next(o for o in sim.state().objects if o.id == "b1")
+    return b.x, b.y
+
+
+def mass_for(k: int, friction: float = 0.5) -> float:
+    """A box whose friction force lies between (k-1) and k robots' force."""
+    return (k - 0.5) * FORCE / (G * friction)
+
+
+def test_one_robot_cannot_move_a_heavy_box_and_the_world_says_so():
+    sim = push_sim(1, mass_for(2))
+    sim.advance(20.0)
+    x, y = box_xy(sim)
+    assert abs(x - 8.0) < 0.25 and abs(y - 6.0) < 0.25  # at most the nudge of first contact
+    events = sim.drain_task_events()
+    states = [e.state for e in events]
+    assert states[0] == "started"
+    blocked = [e for e in events if e.state == "blocked"]
+    assert blocked, states
+    assert blocked[0].reqno == 2  # floor(1.5 F / F) + 1
+    assert blocked[0].robots == ("r0",)
+    assert "achieved" not in states
+
+
+def test_two_robots_move_the_same_box_into_its_zone():
+    sim = push_sim(2, mass_for(2))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=40.0)
+    x, y = box_xy(sim)
+    assert 14.0 <= x <= 16.0 and 5.0 <= y <= 7.0
+    states = [e.state for e in sim.drain_task_events()]
+    assert states.count("achieved") == 1 and states[0] == "started"
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(k=st.integers(2, 3), friction=st.sampled_from([0.3, 0.5, 0.8]))
+def test_required_pushers_follow_from_friction(k: int, friction: float):
+    """k-1 pushers leave the box where it is; k pushers move it (any friction coefficient)."""
+    few = push_sim(k - 1, mass_for(k, friction), friction)
+    few.advance(12.0)
+    assert abs(box_xy(few)[0] - 8.0) < 0.3
+    enough = push_sim(k, mass_for(k, friction), friction)
+    enough.advance(12.0)
+    assert box_xy(enough)[0] - 8.0 > 1.5
+
+
+def test_blocked_clears_when_help_arrives():
+    sim = push_sim(2, mass_for(2))
+    sim.apply(Command(robot="r1", kind="stop"))  # r1 stays out: r0 alone cannot do it
+    sim.advance(10.0)
+    events = sim.drain_task_events()
+    assert [e.state for e in events if e.state != "progress"] == ["started", "blocked"]
+    sim.apply(Command(robot="r1", kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=40.0)
+    after = sim.drain_task_events()
+    assert after[0].state == "progress"  # blocked -> active again
+    assert after[-1].state == "achieved" and set(after[-1].robots) == {"r0", "r1"}
+
+
+def test_pushing_from_the_far_side_goes_around_the_box():
+    """A pusher starting between the box and the goal must walk round to push it forward."""
+    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=2.0, friction=0.5)
+    m = mission([("r0", PUSHER, (11.0, 6.0))], boxes=[box],
+                zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
+                tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
+    sim = WorldSim(m)
+    sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=40.0)
+
+
+@pytest.mark.parametrize("kind", ["push"])
+def test_unknown_box_is_refused(kind: str):
+    sim = push_sim(1, 1.0)
+    assert not sim.apply(Command(robot="r0", kind=kind, task="p1", target="nope", x=1, y=1))
+    assert "unknown box" in sim.last_refusal["r0"]

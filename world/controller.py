@@ -1,0 +1,307 @@
+"""Low-level controllers: what a body does with the last command it was given.
+
+`Controller.command()` turns a `Command` into a mode (or an immediate action such as grip or
+board); `Controller.tick()` runs at the control rate (below the physics rate) and sets every
+robot's motor target velocity: follow the planned path, push a box from the side facing away
+from its goal together with the other pushers, hold still. Robot-robot separation and steering
+around boxes come from `world.avoidance`, static obstacles from `world.planner`.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+
+from missions.model import Mission, Point
+from protocol.messages import Command
+
+from . import avoidance
+from .bodies import DOCK, DWELL, GOTO, IDLE, INSPECT, PUSH, BoxBody, RobotBody
+from .handling import Handling
+from .space import Bodies
+
+WAYPOINT_TOL = 0.25  # m: intermediate waypoints are passed, not hit
+GOAL_TOL = 0.08  # m: final arrival tolerance of goto / inspect
+DWELL_TOL = 0.3
+DOCK_RADIUS = 0.4  # m: a robot this close to a charger's point can dock
+ARRIVE_GAIN = 2.0  # 1/s: slow down over the last metre (no overshoot at the control rate)
+STUCK_TIME = 2.0  # s without 0.1 m of progress means stuck
+STUCK_NEAR = 1.0  # m: stuck this close to the goal counts as arrived (crowded spot)
+PUSH_SPEED = 0.6  # fraction of max speed while pushing
+PUSH_DONE = 0.08  # m: the box is at its goal point
+PUSH_GAP = 0.04  # m between co-pushers side by side
+CONTACT_TOL = 0.06  # m: a pusher this close to its box (or to the pusher ahead) is in contact
+REPLAN_SHIFT = 0.5  # m: re-plan an approach when its target moved this much
+MOVING = (GOTO, DOCK, DWELL, INSPECT)
+
+
+class Controller:
+    def __init__(self, mission: Mission, bodies: Bodies, rng: random.Random):
+        self.mission = mission
+        self.b = bodies
+        self.rng = rng
+        self.handling = Handling(mission, bodies)
+        self.robots = list(bodies.robots.values())
+        self.boxes = list(bodies.boxes.values())
+        self.box_index = {bx.id: i for i, bx in enumerate(self.boxes)}
+        self.robot_index = {rb.id: i for i, rb in enumerate(self.robots)}
+        n, m = len(self.robots), len(self.boxes)
+        self.disc_radius = np.concatenate((
+            np.array([r.radius for r in self.robots]),
+            np.array([math.hypot(*bx.half) for bx in self.boxes])))
+        self.robot_radius = self.disc_radius[:n]
+        self._ignore = np.zeros((n, n + m), dtype=bool)
+        self._ignore[np.arange(n), np.arange(n)] = True
+        self._last_v: list[tuple[float, float]] = [(0.0, 0.0)] * n
+
+    # ---------------------------------------------------------------- commands
+
+    def command(self, rb: RobotBody, cmd: Command, t: float) -> str | None:
+        """Adopt `cmd`; returns None, or why it was refused (the body then just holds)."""
+        rb.command, rb.task = cmd, cmd.task
+        rb.pushing = False
+        if cmd.kind != "dock" and rb.docked:
+            rb.docked = ""
+        if rb.carrier and cmd.kind not in ("alight", "stop"):
+            rb.mode = IDLE
+            return "boarded: only alight or stop"
+        kind = cmd.kind
+        if kind in ("goto", "inspect", "dwell"):
+            mode = {"goto": GOTO, "inspect": INSPECT, "dwell": DWELL}[kind]
+            if kind == "dwell" and self.mission.zero_travel:
+                # All work at one place: presence is immediate, the body does not move.
+                self._hold(rb, arrived=True)
+                rb.mode = DWELL
+                return None
+            self._go(rb, mode, (cmd.x, cmd.y), DWELL_TOL if mode == DWELL else GOAL_TOL, t)
+            return None
+        if kind == "dock":
+            charger = self.b.chargers.get(cmd.target)
+            if charger is None:
+                self._hold(rb)
+                return f"unknown charger {cmd.target!r}"
+            rb.charger = charger.id
+            self._go(rb, DOCK, charger.pos, GOAL_TOL, t)
+            return None
+        if kind == "push":
+            if cmd.target not in self.b.boxes:
+                self._hold(rb)
+                return f"unknown box {cmd.target!r}"
+            rb.mode, rb.box, rb.goal, rb.push_phase = PUSH, cmd.target, (cmd.x, cmd.y), 0
+            rb.path, rb.path_goal, rb.arrived = [], None, False
+            rb.watch_pos, rb.watch_t = rb.last_pos, t
+            return None
+        self._hold(rb)
+        if kind == "undock":
+            rb.docked = ""
+            return None
+        if kind == "stop":
+            return None
+        return self.handling.act(rb, cmd)
+
+    def _hold(self, rb: RobotBody, arrived: bool = False) -> None:
+        rb.mode, rb.path, rb.path_goal, rb.arrived, rb.box = IDLE, [], None, arrived, ""
+
+    def _go(self, rb: RobotBody, mode: int, goal: Point, tol: float, t: float) -> None:
+        rb.mode, rb.goal, rb.tol, rb.arrived, rb.box = mode, goal, tol, False, ""
+        rb.path = self.b.planners[rb.radius].path(rb.last_pos, goal)
+        rb.path_goal = goal
+        rb.watch_pos, rb.watch_t, rb.detour_until = rb.last_pos, t, -1.0
+
+    # ---------------------------------------------------------------- control tick
+
+    def tick(self, t: float, rpos: np.ndarray, bdata: np.ndarray) -> None:
+        """One control update. rpos: (n, 4) x, y, vx, vy per robot; bdata: (m, 5) x, y, vx, vy, angle per box."""
+        robots = self.robots
+        pos = rpos[:, :2].tolist()
+        vel = [(0.0, 0.0)] * len(robots)
+        moving: list[int] = []
+        pushers = self._pushers()
+        for i, rb in enumerate(robots):
+            p = (pos[i][0], pos[i][1])
+            rb.last_pos = p
+            if rb.carrier:
+                continue
+            if rb.mode == DOCK and rb.arrived is False and self._near_charger(rb, p):
+                rb.arrived, rb.path = True, []
+            if rb.mode == DOCK and rb.arrived:
+                rb.docked = rb.charger
+            if rb.stopped or rb.mode == IDLE or rb.arrived:
+                continue
+            if rb.mode == PUSH:
+                v = self._push(rb, p, bdata, pushers[rb.box], t)
+            else:
+                v = self._follow(rb, p, t)
+            vel[i] = v
+            if v != (0.0, 0.0):
+                moving.append(i)
+        if moving:
+            self._avoid(moving, rpos, bdata, vel, pushers)
+        self._apply(vel, rpos)
+
+    def _near_charger(self, rb: RobotBody, p: Point) -> bool:
+        c = self.b.chargers[rb.charger].pos
+        return math.hypot(p[0] - c[0], p[1] - c[1]) <= DOCK_RADIUS
+
+    def _pushers(self) -> dict[str, list[RobotBody]]:
+        """Robots in PUSH mode by box, in mission order (their slot order behind the box)."""
+        out: dict[str, list[RobotBody]] = {bx.id: [] for bx in self.boxes}
+        for rb in self.robots:
+            if rb.mode == PUSH and not rb.carrier and not rb.stopped:
+                out[rb.box].append(rb)
+        return out
+
+    def _follow(self, rb: RobotBody, p: Point, t: float) -> tuple[float, float]:
+        while rb.path:
+            tx, ty = rb.path[0]
+            dx, dy = tx - p[0], ty - p[1]
+            d = math.hypot(dx, dy)
+            last = len(rb.path) == 1
+            if d > (rb.tol if last else WAYPOINT_TOL):
+                break
+            rb.path.pop(0)
+        else:
+            rb.arrived = True
+            return (0.0, 0.0)
+        if self._stuck(rb, p, t):
+            return (0.0, 0.0)
+        vmax = rb.speed
+        s = min(vmax, ARRIVE_GAIN * d) if len(rb.path) == 1 else vmax
+        return (dx / d * s, dy / d * s)
+
+    def _stuck(self, rb: RobotBody, p: Point, t: float) -> bool:
+        """Stuck detector: arrive if stuck near the goal, else take a sideways detour."""
+        if math.hypot(p[0] - rb.watch_pos[0], p[1] - rb.watch_pos[1]) > 0.1:
+            rb.watch_pos, rb.watch_t = p, t
+            return False
+        if t - rb.watch_t < STUCK_TIME:
+            return False
+        rb.watch_pos, rb.watch_t = p, t
+        goal = rb.path[-1]
+        if math.hypot(goal[0] - p[0], goal[1] - p[1]) < STUCK_NEAR and rb.mode != PUSH:
+            rb.path, rb.arrived = [], True
+            return True
+        tx, ty = rb.path[0]
+        d = math.hypot(tx - p[0], ty - p[1]) or 1.0
+        side = self.rng.choice((-1.0, 1.0))
+        off = 0.8 * side
+        rb.path.insert(0, (p[0] - (ty - p[1]) / d * off, p[1] + (tx - p[0]) / d * off))
+        return False
+
+    def _push(self, rb: RobotBody, p: Point, bdata: np.ndarray, group: list[RobotBody],
+              t: float) -> tuple[float, float]:
+        bx = self.b.boxes[rb.box]
+        row_ = bdata[self.box_index[rb.box]]
+        bpx, bpy, ang = float(row_[0]), float(row_[1]), float(row_[4])
+        gx, gy = rb.goal
+        ux, uy = gx - bpx, gy - bpy
+        dist = math.hypot(ux, uy)
+        if dist < PUSH_DONE:
+            rb.pushing = False
+            return (0.0, 0.0)
+        ux, uy = ux / dist, uy / dist
+        nx, ny = -uy, ux
+        ca, sa = math.cos(ang), math.sin(ang)
+        hw, hh = bx.half
+        h = hw * abs(ux * ca + uy * sa) + hh * abs(-ux * sa + uy * ca)  # support along -u
+        w = hw * abs(nx * ca + ny * sa) + hh * abs(-nx * sa + ny * ca)  # half width across u
+        r = rb.radius
+        spacing = 2.0 * r + PUSH_GAP
+        slot = group.index(rb)
+        per_row = int(2.0 * w / spacing) + 1
+        row, col = divmod(slot, per_row)
+        first_row = min(per_row, len(group))
+        lateral = (col - (first_row - 1) / 2.0) * spacing if col < first_row else 0.0
+        back = h + r + 0.02 + row * spacing
+        ax, ay = bpx - ux * back + nx * lateral, bpy - uy * back + ny * lateral
+        rx, ry = p[0] - bpx, p[1] - bpy
+        along, lat = rx * ux + ry * uy, rx * nx + ry * ny
+        vmax = rb.speed
+        if rb.push_phase == 1:
+            slipped = abs(lat - lateral) > spacing * 0.9 or along > -(h + 0.3 * r)
+            lost = along < -(back + 0.5)
+            if slipped or lost:
+                rb.push_phase = 0
+        if rb.push_phase == 0:
+            rb.pushing = False
+            if math.hypot(p[0] - ax, p[1] - ay) < 0.12:
+                rb.push_phase = 1
+            else:
+                return self._approach(rb, p, (bpx, bpy), (ux, uy), (nx, ny), h, w, lat, along,
+                                      (ax, ay), t)
+        gap = bx.shape.point_query(p).distance - r
+        rb.pushing = gap <= CONTACT_TOL + row * spacing
+        s = vmax * PUSH_SPEED * min(1.0, max(0.25, dist / 0.6))
+        c = max(-0.5, min(0.5, 2.0 * (lateral - lat))) * vmax
+        return (ux * s + nx * c, uy * s + ny * c)
+
+    def _approach(self, rb: RobotBody, p: Point, bp: Point, u: Point, n: Point, h: float,
+                  w: float, lat: float, along: float, a: Point, t: float) -> tuple[float, float]:
+        """Get behind the box: around its side if the robot is beside or in front of it."""
+        r = rb.radius
+        side = -1.0 if lat < 0.0 else 1.0
+        clear = w + r + 0.3
+        if along > 0.0 and abs(lat) < clear:
+            target = (bp[0] + n[0] * side * clear, bp[1] + n[1] * side * clear)
+        elif along > -(h + r):
+            back = h + r + 0.2
+            target = (bp[0] + n[0] * side * clear - u[0] * back, bp[1] + n[1] * side * clear - u[1] * back)
+        else:
+            target = a
+        far = math.hypot(target[0] - p[0], target[1] - p[1])
+        if far > 1.5:
+            # Long way: plan around static obstacles; re-plan when the target has moved.
+            if rb.path_goal is None or math.hypot(target[0] - rb.path_goal[0],
+                                                  target[1] - rb.path_goal[1]) > REPLAN_SHIFT:
+                rb.path = self.b.planners[r].path(p, target)
+                rb.path_goal = target
+            rb.tol = 0.1
+            if rb.path:
+                v = self._follow(rb, p, t)
+                rb.arrived = False
+                return v
+        rb.path, rb.path_goal = [], None
+        s = min(rb.speed, ARRIVE_GAIN * far + 0.1)
+        return ((target[0] - p[0]) / far * s, (target[1] - p[1]) / far * s) if far > 1e-9 else (0.0, 0.0)
+
+    def _avoid(self, moving: list[int], rpos: np.ndarray, bdata: np.ndarray,
+               vel: list[tuple[float, float]], pushers: dict[str, list[RobotBody]]) -> None:
+        idx = np.array(moving)
+        ign = self._ignore[idx].copy()
+        n = len(self.robots)
+        for k, i in enumerate(moving):
+            rb = self.robots[i]
+            if rb.mode == PUSH:
+                # Its own box is not an obstacle: _approach already routes around it.
+                ign[k, n + self.box_index[rb.box]] = True
+                for other in pushers[rb.box]:
+                    ign[k, self.robot_index[other.id]] = True
+            for pid in rb.passengers:
+                ign[k, self.robot_index[pid]] = True
+        for j, rb in enumerate(self.robots):
+            if rb.carrier:
+                ign[:, j] = True
+        discs = np.concatenate((rpos[:, :2], bdata[:, :2])) if len(bdata) else rpos[:, :2]
+        v = np.array([vel[i] for i in moving])
+        vmax = np.array([self.robots[i].speed for i in moving])
+        dv = avoidance.steer(rpos[idx, :2], self.robot_radius[idx], v, vmax, discs,
+                             self.disc_radius, ign)
+        out = v + dv
+        sp = np.sqrt((out ** 2).sum(axis=1))
+        scale = np.where(sp > vmax, vmax / np.maximum(sp, 1e-9), 1.0)
+        out *= scale[:, None]
+        for k, i in enumerate(moving):
+            vel[i] = (float(out[k, 0]), float(out[k, 1]))
+
+    def _apply(self, vel: list[tuple[float, float]], rpos: np.ndarray) -> None:
+        last = self._last_v
+        for i, rb in enumerate(self.robots):
+            v = vel[i]
+            if v != last[i]:
+                rb.ctrl.velocity = v
+                last[i] = v
+            vx, vy = float(rpos[i, 2]), float(rpos[i, 3])
+            if vx * vx + vy * vy > 0.0025:
+                rb.heading = math.atan2(vy, vx)

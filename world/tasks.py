@@ -1,0 +1,129 @@
+"""Task states as the world sees them, and the events it publishes (DESIGN.md §4 `task/<id>`).
+
+The world's view of a task is a small state machine, kept here as data. Each transition publishes
+one `TaskEvent` whose state is the table's value; `achieved` is terminal, so it is published
+exactly once. Between transitions an `active` task publishes `progress` on meaningful change
+(progress moved, the set of robots working on it changed), at most PROGRESS_HZ times per second.
+The per-type physics (what "done", "working", "blocked" mean) lives in `world.task_physics`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from missions.model import Mission
+from protocol.messages import TaskBelief, TaskEvent
+
+from .bodies import RobotBody
+from .space import Bodies
+from .task_physics import Reading, tracker_for
+
+STATES = ("pending", "active", "blocked", "interrupted", "achieved")
+# (from, to) -> TaskEvent.state published on that transition.
+TRANSITIONS: dict[tuple[str, str], str] = {
+    ("pending", "active"): "started",
+    ("active", "blocked"): "blocked",
+    ("blocked", "active"): "progress",
+    ("active", "interrupted"): "interrupted",
+    ("interrupted", "active"): "progress",
+    ("pending", "achieved"): "achieved",
+    ("active", "achieved"): "achieved",
+    ("blocked", "achieved"): "achieved",
+    ("interrupted", "achieved"): "achieved",
+}
+PROGRESS_HZ = 2.0
+PROGRESS_STEP = 0.05  # a change of progress this large is worth an event
+
+
+@dataclass(eq=False, slots=True)
+class _Entry:
+    state: str = "pending"
+    last_event: str = ""
+    last_emit: float = -1e9
+    progress: float = 0.0
+    robots: tuple[str, ...] = ()
+    reqno: int = 0
+    start: float = -1.0
+    end: float = -1.0
+
+
+class TaskBook:
+    """All tasks of a mission: reads their physics, applies the state table, queues events."""
+
+    def __init__(self, mission: Mission, bodies: Bodies, duration_scale: dict[str, float]):
+        self.mission = mission
+        self.bodies = bodies
+        self.trackers = {t.id: tracker_for(t, mission, bodies, duration_scale.get(t.id, 1.0))
+                         for t in mission.tasks}
+        self.entries = {t.id: _Entry() for t in mission.tasks}
+        self.events: list[TaskEvent] = []
+
+    def achieved(self, task_id: str) -> bool:
+        return self.entries[task_id].state == "achieved"
+
+    def update(self, t: float, dt: float) -> None:
+        """Read every open task's physics (dt sim seconds since the last update)."""
+        workers: dict[str, list[RobotBody]] = {}
+        for rb in self.bodies.robots.values():
+            if rb.task in self.entries:
+                workers.setdefault(rb.task, []).append(rb)
+        for task in self.mission.tasks:
+            e = self.entries[task.id]
+            if e.state == "achieved":
+                continue
+            ws = workers.get(task.id, [])
+            r = self.trackers[task.id].read(t, dt, ws)
+            self._advance(task.id, e, r, tuple(rb.id for rb in ws), t)
+
+    def _advance(self, tid: str, e: _Entry, r: Reading, robots: tuple[str, ...], t: float) -> None:
+        deps_met = all(self.achieved(d) for d in self.mission.task_by_id[tid].deps)
+        if r.done and deps_met:
+            to = "achieved"
+        elif r.blocked:
+            to = "blocked"
+        elif r.lost and e.state == "active":
+            to = "interrupted"
+        elif r.working:
+            to = "active"
+        else:
+            to = e.state
+        if to != e.state and (e.state, to) not in TRANSITIONS:
+            self._move(tid, e, "active", r, robots, t)  # e.g. pending -> blocked goes via started
+        if to != e.state:
+            self._move(tid, e, to, r, robots, t)
+        elif to == "blocked" and r.blocked != e.reqno:
+            self._emit(tid, e, "blocked", r, robots, t)
+        elif to == "active" and t - e.last_emit >= 1.0 / PROGRESS_HZ and (
+                abs(r.progress - e.progress) >= PROGRESS_STEP or robots != e.robots):
+            self._emit(tid, e, "progress", r, robots, t)
+
+    def _move(self, tid: str, e: _Entry, to: str, r: Reading, robots: tuple[str, ...],
+              t: float) -> None:
+        event = TRANSITIONS[(e.state, to)]
+        e.state = to
+        if event == "started" or (to == "achieved" and e.start < 0):
+            e.start = t
+        if to == "achieved":
+            e.end = t
+        self._emit(tid, e, event, r, robots, t)
+
+    def _emit(self, tid: str, e: _Entry, state: str, r: Reading, robots: tuple[str, ...],
+              t: float) -> None:
+        done = state == "achieved"
+        progress = 1.0 if done else min(1.0, max(0.0, r.progress))
+        e.last_event, e.last_emit, e.progress, e.robots = state, t, progress, robots
+        e.reqno = r.blocked if state == "blocked" else 0
+        self.events.append(TaskEvent(
+            task=tid, state=state, progress=progress,
+            remaining=0.0 if done else max(0.0, r.remaining), robots=robots,
+            reqno=e.reqno, detail=r.detail if state in ("blocked", "interrupted") else ""))
+
+    def drain(self) -> list[TaskEvent]:
+        out, self.events = self.events, []
+        return out
+
+    def beliefs(self) -> tuple[TaskBelief, ...]:
+        """The world's task states for a `Snapshot` (state = last event published, or pending)."""
+        return tuple(TaskBelief(task=tid, state=e.last_event or "pending", start=e.start,
+                                end=e.end, reqno=e.reqno)
+                     for tid, e in self.entries.items())
