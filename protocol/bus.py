@@ -9,6 +9,14 @@ handlers run inside `poll()`, on the caller's thread, so a process has exactly o
 its core. Queryable handlers are the exception: they run on the transport's thread (a query must
 be answered even while the loop is busy), so they must only read immutable data, e.g. a snapshot
 the loop replaces atomically.
+
+Receive rule (both buses run `protocol.inbound`): a sample is accepted only if its key is a v1 key
+of this mission, its bytes decode, and it sits on exactly the key its sender and body determine
+(`keys.for_body(envelope.sender, body) == key`; for `mission` any sender may answer). Everything
+else is dropped and counted in `stats.rejected` by reason (`protocol.inbound.REASONS`).
+A node receives its own publications when it subscribes to their key, as on Zenoh.
+`stats.received` counts accepted samples per subscription delivery (and per valid get reply).
+Exceptions raised by handlers propagate out of `poll()`: they are our bugs, not the peer's.
 """
 
 from __future__ import annotations
@@ -36,7 +44,24 @@ class BusStats:
     foreign_versions: set[str] = field(default_factory=set)  # senders seen with another major
 
 
+class BusError(Exception):
+    """The bus cannot do what was asked (e.g. no router reachable at the endpoint)."""
+
+
+class BusClosed(BusError):
+    """`publish`, `subscribe`, `get`... on a bus that was closed."""
+
+
 class Subscription(abc.ABC):
+    """A declared subscription, liveliness watch or queryable; `undeclare()` is idempotent.
+
+    Message subscriptions count `arrived` (samples that reached it, before validation) and
+    `superseded` (latest_only: samples replaced by a newer one on the same key before `poll()`).
+    """
+
+    arrived: int = 0
+    superseded: int = 0
+
     @abc.abstractmethod
     def undeclare(self) -> None: ...
 
@@ -72,7 +97,9 @@ class Bus(abc.ABC):
 
     @abc.abstractmethod
     def watch_liveliness(self, handler: LivelinessHandler) -> Subscription:
-        """Report (node, True) for every token alive now and later, (node, False) on each loss."""
+        """Report (node, True) for every token alive now and later, (node, False) on each loss.
+
+        Only transitions are reported: a node already reported alive is not reported again."""
 
     @abc.abstractmethod
     def declare_queryable(self, keyexpr: str, handler: QueryHandler) -> Subscription:
@@ -83,6 +110,16 @@ class Bus(abc.ABC):
         """Query the queryables matching `keyexpr`; returns the valid replies (maybe none)."""
 
     @abc.abstractmethod
+    def alive_nodes(self) -> set[str]:
+        """The nodes whose liveliness token is alive now, asked of the network (not the watcher's
+        view). Watchers whose view disagrees are sent the missing (node, alive) events."""
+
+    @abc.abstractmethod
+    def router_connected(self) -> bool:
+        """False when this node has lost its router: every token then looks lost at once, so a
+        process can tell 'router gone' from 'everybody died'. Always True in memory."""
+
+    @abc.abstractmethod
     def poll(self, timeout: float = 0.0) -> int:
         """Run the handlers of everything received; wait up to `timeout` s for the first item.
 
@@ -91,7 +128,9 @@ class Bus(abc.ABC):
 
     @abc.abstractmethod
     def close(self) -> None:
-        """Undeclare everything and close; idempotent."""
+        """Undeclare everything (token loss is seen by the others) and close; idempotent.
+
+        After close, `poll` returns 0 and `publish`/`subscribe`/`get` raise BusClosed."""
 
     def __enter__(self) -> "Bus":
         return self

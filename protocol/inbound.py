@@ -1,0 +1,111 @@
+"""The receive path both buses share: what a node accepts from the wire, and why it drops the rest.
+
+A peer sending garbage is not our bug (STYLE.md): every rejection is counted in
+`BusStats.rejected` under one of the reasons below, logged once per (reason, publisher), and
+dropped. Running the same function on the memory bus and on Zenoh is what lets `muster sim`
+exercise exactly the validation a real process runs.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from .bus import BusStats
+from .codec import decode
+from . import errors
+from .errors import ForeignVersion, ProtocolError
+from .keys import KeyError_, KeySpace, ParsedKey, parse_key
+from .messages import Envelope
+
+# Rejection reasons (the keys of BusStats.rejected). Bytes the codec refuses are counted under
+# the codec's own `ProtocolError.code` (protocol.errors), so a counter says what was wrong.
+DECODE_REASONS = (errors.TOO_LARGE, errors.NOT_MSGPACK, errors.BAD_ENVELOPE,
+                  errors.UNKNOWN_TYPE, errors.BAD_BODY)
+FOREIGN_VERSION = errors.FOREIGN_VERSION  # another protocol major version
+BAD_KEY = "bad_key"  # not a muster/v1 key, or a malformed one
+MISSION = "mission"  # a valid key of another mission
+SENDER_MISMATCH = "sender_mismatch"  # envelope sender is not the publisher the key names
+KEY_MISMATCH = "key_mismatch"  # right sender, but the body does not belong on this key
+
+REASONS = DECODE_REASONS + (FOREIGN_VERSION, BAD_KEY, MISSION, SENDER_MISMATCH, KEY_MISMATCH)
+
+_PARSE_CACHE_MAX = 65536
+
+log = logging.getLogger("muster.bus")
+
+
+class Inbound:
+    """Validates (key, bytes) pairs for one node; keeps that node's rejection counters."""
+
+    def __init__(self, keys: KeySpace, stats: BusStats, node: str) -> None:
+        self.keys = keys
+        self.stats = stats
+        self.node = node
+        self._parsed: dict[str, ParsedKey | str] = {}
+        self._warned: set[tuple[str, str]] = set()
+
+    def accept(self, key: str, data: bytes) -> Envelope | None:
+        """Decode and check one sample; returns the envelope, or None (counted) when rejected."""
+        parsed = self._parse(key)
+        if isinstance(parsed, str):
+            return self._reject(parsed, key, key)
+        try:
+            env: Envelope | ProtocolError = decode(data)
+        except ProtocolError as exc:
+            env = exc
+        return self._check(key, parsed, env)
+
+    def accept_decoded(self, key: str, decoded: Envelope | ProtocolError) -> Envelope | None:
+        """Like `accept`, for bytes someone already decoded (the memory bus decodes a packet
+        once for all receivers; `decode` is a pure function, so the verdict is the same)."""
+        parsed = self._parse(key)
+        if isinstance(parsed, str):
+            return self._reject(parsed, key, key)
+        return self._check(key, parsed, decoded)
+
+    def _parse(self, key: str) -> ParsedKey | str:
+        found = self._parsed.get(key)
+        if found is None:
+            try:
+                parsed = parse_key(key)
+                found = parsed if parsed.mission == self.keys.mission else MISSION
+            except KeyError_:
+                found = BAD_KEY
+            if len(self._parsed) >= _PARSE_CACHE_MAX:
+                self._parsed.clear()
+            self._parsed[key] = found
+        return found
+
+    def _check(self, key: str, parsed: ParsedKey, env: Envelope | ProtocolError) -> Envelope | None:
+        if isinstance(env, ForeignVersion):
+            if env.sender not in self.stats.foreign_versions:
+                self.stats.foreign_versions.add(env.sender)
+                log.warning("%s: ignoring messages of another protocol major version from %r "
+                            "(%s); logged once per sender", self.node, env.sender, env)
+            self.stats.rejected[FOREIGN_VERSION] += 1
+            return None
+        if isinstance(env, ProtocolError):
+            reason = env.code if env.code in DECODE_REASONS else errors.BAD_ENVELOPE
+            return self._reject(reason, parsed.publisher, f"{key}: {env}")
+        publisher = parsed.publisher
+        # `mission` has no publisher id: the launcher, the monitor or any agent may answer it.
+        if parsed.family != "mission" and env.sender != publisher:
+            return self._reject(SENDER_MISMATCH, publisher,
+                                f"{key}: envelope sender {env.sender!r}")
+        try:
+            expected = self.keys.for_body(env.sender, env.body)
+        except KeyError_:
+            expected = None
+        if expected != key:
+            return self._reject(KEY_MISMATCH, publisher,
+                                f"{key}: a {env.type} from {env.sender!r} belongs on {expected}")
+        self.stats.received[env.type] += 1
+        return env
+
+    def _reject(self, reason: str, who: str, detail: str) -> None:
+        self.stats.rejected[reason] += 1
+        if (reason, who) not in self._warned:
+            self._warned.add((reason, who))
+            log.warning("%s: rejected (%s) %s; further %s rejections from this publisher are "
+                        "counted, not logged", self.node, reason, detail, reason)
+        return None

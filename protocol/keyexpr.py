@@ -1,0 +1,68 @@
+"""Zenoh key-expression matching, for the in-memory bus (ZENOH.md §1.7).
+
+Semantics are zenoh's: keys are `/`-separated chunks; `*` matches exactly one chunk and `**`
+matches zero or more chunks. The sub-chunk wildcard `$*` is not supported (muster never uses it;
+`check_keyexpr` refuses it so the memory bus cannot silently disagree with Zenoh).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+
+class KeyExprError(ValueError):
+    """A key expression zenoh would refuse (empty chunk, `$`, `?`, `#`, non-canonical `**`)."""
+
+
+def check_keyexpr(keyexpr: str) -> str:
+    """Return `keyexpr` if it is a canonical key expression; raise KeyExprError otherwise."""
+    if not keyexpr or any(c in keyexpr for c in "?#$"):
+        raise KeyExprError(f"invalid key expression {keyexpr!r}: empty, or contains ? # $")
+    chunks = keyexpr.split("/")
+    for i, chunk in enumerate(chunks):
+        if not chunk:
+            raise KeyExprError(f"invalid key expression {keyexpr!r}: empty chunk")
+        if "*" in chunk and chunk not in ("*", "**"):
+            raise KeyExprError(f"invalid key expression {keyexpr!r}: '*' inside a chunk")
+        # zenoh's canonical form never has `**` followed by `*` or `**` (KeyExpr raises there).
+        if chunk == "**" and i + 1 < len(chunks) and chunks[i + 1] in ("*", "**"):
+            raise KeyExprError(f"non-canonical key expression {keyexpr!r}: use '*/**'")
+    return keyexpr
+
+
+def intersects(a: str, b: str) -> bool:
+    """True when some concrete key matches both key expressions (zenoh's `KeyExpr.intersects`)."""
+    if a == b:
+        return True
+    if "*" not in a and "*" not in b:
+        return False
+    return _intersects(tuple(a.split("/")), tuple(b.split("/")))
+
+
+def matches(keyexpr: str, key: str) -> bool:
+    """True when the concrete `key` is matched by `keyexpr`."""
+    return intersects(keyexpr, key)
+
+
+@lru_cache(maxsize=65536)
+def _intersects(a: tuple[str, ...], b: tuple[str, ...]) -> bool:
+    # Dynamic programming over (i, j) suffix pairs; the memo keeps wildcard pairs linear-ish.
+    memo: dict[tuple[int, int], bool] = {}
+
+    def go(i: int, j: int) -> bool:
+        found = memo.get((i, j))
+        if found is not None:
+            return found
+        if i == len(a) or j == len(b):
+            # What is left on either side must be able to match nothing: only `**` chunks.
+            result = all(c == "**" for c in a[i:]) and all(c == "**" for c in b[j:])
+        elif a[i] == "**":
+            result = go(i + 1, j) or go(i, j + 1)
+        elif b[j] == "**":
+            result = go(i, j + 1) or go(i + 1, j)
+        else:
+            result = (a[i] == b[j] or a[i] == "*" or b[j] == "*") and go(i + 1, j + 1)
+        memo[(i, j)] = result
+        return result
+
+    return go(0, 0)

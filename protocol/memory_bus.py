@@ -1,0 +1,489 @@
+"""The in-memory bus: many nodes in one process, on a simulated clock (`muster sim`, tests).
+
+`MemoryNetwork` plays the router. It owns the random generator (one seed reproduces a run) and
+the clock; nothing here reads wall time. A publish is encoded with the real codec, and every
+receiver runs the same acceptance code as on Zenoh (`protocol.inbound`); the bytes are decoded
+once per packet and the verdict shared, which is equivalent because decoding is a pure function.
+
+Time is driven by the caller:
+
+    net = MemoryNetwork(seed=1, latency=(0.001, 0.005), loss=0.01)
+    a, b = net.bus("r1", "m"), net.bus("r2", "m")
+    ...
+    while (t := net.next_delivery_time()) is not None:
+        net.deliver_due(t)          # arrivals move into the receivers' inboxes
+        for bus in (a, b):
+            bus.poll()              # handlers run here
+
+Delivery model, per receiver (each link is independent): lost with probability `loss`; else
+scheduled at now + latency (a constant, or uniform in (lo, hi)); with probability `reorder` an
+extra uniform delay in [0, reorder_window) lets later messages overtake it; with probability
+`duplicate` a second copy is scheduled with its own latency. Equal delivery times keep publish
+order. Liveliness changes are never lost and arrive after the minimum latency, behind whatever
+the dead node sent before (as over one TCP link through a router). Queries are answered
+synchronously, without latency or loss.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import logging
+import random
+from collections import Counter, deque
+from dataclasses import dataclass
+
+from .bus import (Bus, BusClosed, BusStats, LivelinessHandler, MessageHandler, QueryHandler,
+                  Subscription)
+from .codec import decode, encode, make_envelope
+from .errors import ProtocolError
+from .inbound import Inbound
+from .keyexpr import check_keyexpr, intersects
+from .keys import KeySpace, check_id
+from .messages import Body, Envelope
+from .qos import QoS, qos_for
+
+log = logging.getLogger("muster.bus")
+
+_MSG, _LATEST, _LIVE = 0, 1, 2  # inbox item kinds
+
+
+class _Packet:
+    """One published sample: key, bytes, and the decode verdict once a receiver computed it."""
+
+    __slots__ = ("key", "data", "decoded")
+
+    def __init__(self, key: str, data: bytes) -> None:
+        self.key = key
+        self.data = data
+        self.decoded: Envelope | ProtocolError | None = None
+
+
+@dataclass
+class NetworkStats:
+    """What the network did to the traffic (per receiver copy)."""
+
+    sent: int = 0  # publishes that reached the network
+    scheduled: int = 0  # receiver copies put in flight (duplicates included)
+    delivered: int = 0  # copies handed to a live receiver's inbox
+    lost: int = 0
+    duplicated: int = 0
+    reordered: int = 0
+
+
+class MemoryNetwork:
+    """A simulated network joining `MemoryBus`es; see the module docstring for the model."""
+
+    def __init__(self, seed: int = 0, latency: float | tuple[float, float] = 0.0,
+                 loss: float = 0.0, duplicate: float = 0.0, reorder: float = 0.0,
+                 reorder_window: float = 0.05) -> None:
+        lo, hi = latency if isinstance(latency, tuple) else (latency, latency)
+        if not 0.0 <= lo <= hi:
+            raise ValueError(f"latency must be >= 0 and lo <= hi, got {latency!r}")
+        for name, p in (("loss", loss), ("duplicate", duplicate), ("reorder", reorder)):
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"{name} must be a probability in [0, 1], got {p!r}")
+        if reorder_window < 0:
+            raise ValueError(f"reorder_window must be >= 0, got {reorder_window!r}")
+        self.rng = random.Random(seed)
+        self.stats = NetworkStats()
+        self._lo, self._hi = float(lo), float(hi)
+        self._loss, self._duplicate, self._reorder = loss, duplicate, reorder
+        self._reorder_window = reorder_window
+        self._now = 0.0
+        self._heap: list[tuple[float, int, MemoryBus, object]] = []
+        self._counter = itertools.count()
+        self._buses: list[MemoryBus] = []  # live buses, creation order (keeps runs deterministic)
+        self._routes: dict[str, tuple[MemoryBus, ...]] = {}
+        self._tokens: Counter[tuple[str, str]] = Counter()  # (mission, node) -> live tokens
+
+    # -- clock ---------------------------------------------------------------------------------
+
+    @property
+    def now(self) -> float:
+        return self._now
+
+    @now.setter
+    def now(self, t: float) -> None:
+        self.advance_to(t)
+
+    def advance_to(self, t: float) -> None:
+        """Move the clock to `t` (never backwards). Deliveries are moved by `deliver_due`."""
+        if t < self._now:
+            raise ValueError(f"time cannot go back: now={self._now}, asked {t}")
+        self._now = t
+
+    def next_delivery_time(self) -> float | None:
+        """Time of the earliest pending delivery, or None when nothing is in flight."""
+        return self._heap[0][0] if self._heap else None
+
+    def deliver_due(self, t: float | None = None) -> int:
+        """Advance to `t` (default: now) and move every delivery due by then into its receiver's
+        inbox; handlers run at the receiver's next `poll()`. Returns the number moved."""
+        if t is None:
+            t = self._now
+        elif t > self._now:
+            self._now = t
+        heap, moved = self._heap, 0
+        while heap and heap[0][0] <= t:
+            _, _, bus, item = heapq.heappop(heap)
+            moved += bus._arrive(item)
+        return moved
+
+    def flush(self) -> int:
+        """Deliver everything in flight whatever its time (for tests without a clock); the clock
+        does not move. Returns the number moved."""
+        heap, moved = self._heap, 0
+        while heap:
+            _, _, bus, item = heapq.heappop(heap)
+            moved += bus._arrive(item)
+        return moved
+
+    # -- nodes ---------------------------------------------------------------------------------
+
+    def bus(self, node: str, mission: str) -> "MemoryBus":
+        """A new bus for `node` in `mission` (a node killed earlier may come back this way)."""
+        bus = MemoryBus(self, node, mission)
+        self._buses.append(bus)
+        self._routes.clear()
+        return bus
+
+    def kill(self, node: str) -> int:
+        """Simulate SIGKILL of every live bus of `node`: its token is lost, it publishes into the
+        void and receives nothing. Returns the number of buses killed."""
+        victims = [b for b in self._buses if b.node == node]
+        for bus in victims:
+            bus._die()
+        return len(victims)
+
+    def alive_nodes(self, mission: str) -> set[str]:
+        return {node for (m, node), n in self._tokens.items() if m == mission and n > 0}
+
+    def inject(self, key: str, data: bytes) -> None:
+        """Put raw bytes on `key` as an unknown publisher would (tests, fuzzing)."""
+        self.stats.sent += 1
+        packet = _Packet(key, data)
+        for bus in self._route(key):
+            self._schedule(bus, packet)
+
+    # -- internals used by MemoryBus -----------------------------------------------------------
+
+    def _route(self, key: str) -> tuple["MemoryBus", ...]:
+        route = self._routes.get(key)
+        if route is None:
+            route = tuple(b for b in self._buses if b._matching(key))
+            self._routes[key] = route
+        return route
+
+    def _send(self, packet: _Packet) -> None:
+        self.stats.sent += 1
+        for bus in self._route(packet.key):
+            self._schedule(bus, packet)
+
+    def _latency(self) -> float:
+        return self._lo if self._lo == self._hi else self.rng.uniform(self._lo, self._hi)
+
+    def _schedule(self, bus: "MemoryBus", packet: _Packet) -> None:
+        rng, stats = self.rng, self.stats
+        if self._loss and rng.random() < self._loss:
+            stats.lost += 1
+            return
+        t = self._now + self._latency()
+        if self._reorder and rng.random() < self._reorder:
+            t += rng.random() * self._reorder_window
+            stats.reordered += 1
+        heapq.heappush(self._heap, (t, next(self._counter), bus, packet))
+        stats.scheduled += 1
+        if self._duplicate and rng.random() < self._duplicate:
+            heapq.heappush(self._heap,
+                           (self._now + self._latency(), next(self._counter), bus, packet))
+            stats.duplicated += 1
+            stats.scheduled += 1
+
+    def _token_change(self, mission: str, node: str, alive: bool) -> None:
+        k = (mission, node)
+        self._tokens[k] += 1 if alive else -1
+        if self._tokens[k] != (1 if alive else 0):
+            return  # another bus of that node still holds (or already held) the token
+        if not alive:
+            del self._tokens[k]
+        t = self._now + self._lo
+        for bus in self._buses:
+            if bus.keys.mission == mission:
+                for w in bus._watchers:
+                    heapq.heappush(self._heap, (t, next(self._counter), bus, (_LIVE, w, node, alive)))
+
+    def _forget(self, bus: "MemoryBus") -> None:
+        if bus in self._buses:
+            self._buses.remove(bus)
+        self._routes.clear()
+
+
+class _MemSubscription(Subscription):
+    def __init__(self, bus: "MemoryBus", keyexpr: str, handler: MessageHandler,
+                 latest_only: bool) -> None:
+        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
+        self.latest_only = latest_only
+        self.latest: dict[str, _Packet] = {}
+        self.active = True
+        self.arrived = 0  # samples that reached this subscription
+        self.superseded = 0  # latest_only: samples replaced by a newer one before poll()
+
+    def undeclare(self) -> None:
+        if self.active:
+            self.active = False
+            self.bus._unsubscribe(self)
+
+
+class _MemWatcher(Subscription):
+    def __init__(self, bus: "MemoryBus", handler: LivelinessHandler) -> None:
+        self.bus, self.handler = bus, handler
+        self.known: set[str] = set()
+        self.active = True
+
+    def undeclare(self) -> None:
+        if self.active:
+            self.active = False
+            if self in self.bus._watchers:
+                self.bus._watchers.remove(self)
+
+
+class _MemQueryable(Subscription):
+    def __init__(self, bus: "MemoryBus", keyexpr: str, handler: QueryHandler) -> None:
+        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
+        self.active = True
+
+    def undeclare(self) -> None:
+        if self.active:
+            self.active = False
+            if self in self.bus._queryables:
+                self.bus._queryables.remove(self)
+
+
+class MemoryBus(Bus):
+    """One node's bus on a `MemoryNetwork`; create it with `network.bus(node, mission)`.
+
+    `poll(timeout)` never sleeps: when its inbox is empty it moves the network clock forward to
+    the next deliveries, up to now + timeout, until something arrives for this node.
+    """
+
+    def __init__(self, network: MemoryNetwork, node: str, mission: str) -> None:
+        self.network = network
+        self.node = check_id(node, "node id")
+        self.keys = KeySpace(mission)
+        self.stats = BusStats()
+        self._inbound = Inbound(self.keys, self.stats, self.node)
+        self._seq = itertools.count(1)
+        self._inbox: deque[tuple] = deque()
+        self._subs: list[_MemSubscription] = []
+        self._subs_for: dict[str, tuple[_MemSubscription, ...]] = {}
+        self._watchers: list[_MemWatcher] = []
+        self._queryables: list[_MemQueryable] = []
+        self._declared: dict[str, QoS] = {}
+        self._token = False
+        self._alive = True  # False once killed or closed
+        self._closed = False
+
+    # -- Bus -----------------------------------------------------------------------------------
+
+    def publish(self, body: Body, *, sim_time: float = 0.0, key: str | None = None) -> Envelope:
+        self._check_open()
+        env = make_envelope(self.node, next(self._seq), body, sim_time, self.network.now)
+        if key is None:
+            key = self.keys.for_body(self.node, body)
+        if key not in self._declared:  # as ZenohBus declares one publisher per key
+            self._declared[key] = qos_for(env.type)
+        data = encode(env)
+        self.stats.published[env.type] += 1
+        if self._alive:
+            self.network._send(_Packet(key, data))
+        return env
+
+    def subscribe(self, keyexpr: str, handler: MessageHandler, *,
+                  latest_only: bool = False) -> Subscription:
+        self._check_open()
+        sub = _MemSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
+        self._subs.append(sub)
+        self._subs_for.clear()
+        self.network._routes.clear()
+        return sub
+
+    def declare_token(self) -> None:
+        self._check_open()
+        if not self._token and self._alive:
+            self._token = True
+            self.network._token_change(self.keys.mission, self.node, True)
+
+    def watch_liveliness(self, handler: LivelinessHandler) -> Subscription:
+        self._check_open()
+        watcher = _MemWatcher(self, handler)
+        self._watchers.append(watcher)
+        # History, as Zenoh's history=True: the tokens alive now are reported at the next poll.
+        for node in sorted(self.network.alive_nodes(self.keys.mission)):
+            self._inbox.append((_LIVE, watcher, node, True))
+        return watcher
+
+    def declare_queryable(self, keyexpr: str, handler: QueryHandler) -> Subscription:
+        self._check_open()
+        queryable = _MemQueryable(self, check_keyexpr(keyexpr), handler)
+        self._queryables.append(queryable)
+        return queryable
+
+    def get(self, keyexpr: str, *, params: str = "", timeout: float = 1.0) -> list[Envelope]:
+        self._check_open()
+        check_keyexpr(keyexpr)
+        if not self._alive:
+            return []
+        replies: list[Envelope] = []
+        for bus in list(self.network._buses):
+            for queryable in list(bus._queryables):
+                if queryable.active and intersects(queryable.keyexpr, keyexpr):
+                    for key, data in bus._answer(queryable, keyexpr, params):
+                        env = self._inbound.accept(key, data)
+                        if env is not None:
+                            replies.append(env)
+        return replies
+
+    def alive_nodes(self) -> set[str]:
+        self._check_open()
+        return self.network.alive_nodes(self.keys.mission)
+
+    def router_connected(self) -> bool:
+        return True
+
+    def poll(self, timeout: float = 0.0) -> int:
+        if not self._alive:
+            return 0
+        net = self.network
+        net.deliver_due()
+        if not self._inbox and timeout > 0:
+            deadline = net.now + timeout
+            while not self._inbox:
+                t = net.next_delivery_time()
+                if t is None or t > deadline:
+                    break
+                net.deliver_due(t)
+        dispatched = 0
+        inbox = self._inbox
+        # Only what is there now: items queued by the handlers wait for the next poll.
+        for _ in range(len(inbox)):
+            if not self._alive:
+                break
+            dispatched += self._dispatch(inbox.popleft())
+        return dispatched
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._die()
+        self._closed = True
+
+    # -- memory-only ---------------------------------------------------------------------------
+
+    def declared_qos(self, key: str) -> QoS | None:
+        """The QoS this bus declared for publishing on `key` (None before the first publish)."""
+        return self._declared.get(key)
+
+    @property
+    def alive(self) -> bool:
+        """False once the bus was killed or closed."""
+        return self._alive
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BusClosed(f"bus of node {self.node!r} is closed")
+
+    def _die(self) -> None:
+        if not self._alive:
+            return
+        self._alive = False
+        if self._token:
+            self._token = False
+            self.network._token_change(self.keys.mission, self.node, False)
+        self._inbox.clear()
+        for group in (self._subs, self._watchers, self._queryables):
+            for item in group:
+                item.active = False
+            group.clear()
+        self._subs_for.clear()
+        self.network._forget(self)
+
+    def _unsubscribe(self, sub: _MemSubscription) -> None:
+        if sub in self._subs:
+            self._subs.remove(sub)
+        self._subs_for.clear()
+        self.network._routes.clear()
+
+    def _matching(self, key: str) -> tuple[_MemSubscription, ...]:
+        subs = self._subs_for.get(key)
+        if subs is None:
+            subs = tuple(s for s in self._subs if intersects(s.keyexpr, key))
+            self._subs_for[key] = subs
+        return subs
+
+    def _arrive(self, item: object) -> int:
+        if not self._alive:
+            return 0
+        if type(item) is not _Packet:
+            self._inbox.append(item)  # liveliness event
+            return 1
+        self.network.stats.delivered += 1
+        for sub in self._matching(item.key):
+            sub.arrived += 1
+            if sub.latest_only:
+                if item.key in sub.latest:
+                    sub.superseded += 1
+                else:
+                    self._inbox.append((_LATEST, sub, item.key))
+                sub.latest[item.key] = item
+            else:
+                self._inbox.append((_MSG, sub, item))
+        return 1
+
+    def _dispatch(self, item: tuple) -> int:
+        kind = item[0]
+        if kind == _LIVE:
+            _, watcher, node, alive = item
+            if not watcher.active or alive == (node in watcher.known):
+                return 0
+            (watcher.known.add if alive else watcher.known.discard)(node)
+            watcher.handler(node, alive)
+            return 1
+        sub = item[1]
+        packet = item[2] if kind == _MSG else sub.latest.pop(item[2])
+        if not sub.active:
+            return 0
+        decoded = packet.decoded
+        if decoded is None:
+            try:
+                decoded = decode(packet.data)
+            except ProtocolError as exc:
+                decoded = exc
+            packet.decoded = decoded
+        env = self._inbound.accept_decoded(packet.key, decoded)
+        if env is None:
+            return 0
+        sub.handler(packet.key, env)
+        return 1
+
+    def _answer(self, queryable: _MemQueryable, keyexpr: str,
+                params: str) -> list[tuple[str, bytes]]:
+        """Run a queryable's handler and encode its replies (this bus is the replier)."""
+        try:
+            bodies = queryable.handler(keyexpr, params)
+        except Exception:  # as on Zenoh: a failing queryable is logged, the query still ends
+            log.exception("%s: queryable %s failed", self.node, queryable.keyexpr)
+            return []
+        out = []
+        for body in bodies:
+            key = self.keys.for_body(self.node, body)
+            if not intersects(key, keyexpr):
+                log.warning("%s: reply on %s does not match query %s; dropped (as Zenoh does)",
+                            self.node, key, keyexpr)
+                continue
+            env = make_envelope(self.node, next(self._seq), body, 0.0, self.network.now)
+            self.stats.published[env.type] += 1
+            out.append((key, encode(env)))
+        return out

@@ -1,0 +1,415 @@
+"""The Zenoh bus: one client session to a router (DESIGN.md §1, ZENOH.md §0).
+
+Threading: every zenoh callback is declared with `Callback(..., indirect=False)`, so it runs on
+zenoh's own thread and no Python thread is created per subscriber; such callbacks cannot keep the
+interpreter from exiting (the exit hang of ZENOH.md §4.1 comes from the non-daemon threads of
+indirect callbacks). Message callbacks only append the raw key and bytes to one queue; `poll()`
+decodes, validates (`protocol.inbound`) and dispatches on the caller's thread. `latest_only`
+subscriptions keep the newest sample per key, so a reader that falls behind on telemetry never
+holds zenoh's receive path (ZENOH.md §4.4). Queryable handlers run on zenoh's thread, as the Bus
+contract says, and every query is finalised (`drop()`) so getters never wait for a timeout.
+
+Use it as a context manager, or call `close()` in a `finally`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import queue
+import threading
+import time
+from collections.abc import Iterable
+from typing import Any
+
+import zenoh
+
+from .bus import (Bus, BusClosed, BusError, BusStats, LivelinessHandler, MessageHandler,
+                  QueryHandler, Subscription)
+from .codec import encode, make_envelope
+from .inbound import Inbound
+from .keyexpr import check_keyexpr, intersects
+from .keys import KeySpace, check_id
+from .messages import Body, Envelope
+from .qos import QoS, qos_for
+from .zenoh_config import client_config, init_logging
+
+log = logging.getLogger("muster.bus")
+
+_CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
+_PRIORITY = {"data": zenoh.Priority.DATA, "data_low": zenoh.Priority.DATA_LOW}
+_ENCODING = zenoh.Encoding("application/msgpack")
+_MAX_PUBLISHERS = 4096  # publishers are cached per key; beyond this the oldest is undeclared
+_MSG, _LATEST, _LIVE, _WAKE = 0, 1, 2, 3  # queue item kinds
+
+
+class _ZenohSubscription(Subscription):
+    def __init__(self, bus: "ZenohBus", keyexpr: str, handler: MessageHandler,
+                 latest_only: bool) -> None:
+        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
+        self.latest_only = latest_only
+        self.latest: dict[str, bytes] = {}
+        self.lock = threading.Lock()
+        self.active = True
+        self.entity: Any = None
+        self.arrived = 0  # samples that reached this subscription
+        self.superseded = 0  # latest_only: samples replaced by a newer one before poll()
+
+    def on_sample(self, sample: zenoh.Sample) -> None:
+        # Runs on zenoh's thread: enqueue only, never raise (an exception here is swallowed).
+        try:
+            if sample.kind != zenoh.SampleKind.PUT:
+                return
+            key, data = str(sample.key_expr), sample.payload.to_bytes()
+            # Local publications run this on the publisher's thread, remote ones on zenoh's.
+            with self.lock:
+                self.arrived += 1
+                if self.latest_only:
+                    fresh = key not in self.latest
+                    self.superseded += not fresh
+                    self.latest[key] = data
+            if not self.latest_only:
+                self.bus._queue.put((_MSG, self, key, data))
+            elif fresh:
+                self.bus._queue.put((_LATEST, self, key))
+        except Exception:  # pragma: no cover - defensive, the process must keep receiving
+            log.exception("%s: subscriber callback failed", self.bus.node)
+
+    def take_latest(self, key: str) -> bytes | None:
+        with self.lock:
+            return self.latest.pop(key, None)
+
+    def undeclare(self) -> None:
+        if self.active:
+            self.active = False
+            self.bus._undeclare(self.entity)
+            self.bus._entities.discard(self)
+
+
+class _ZenohWatcher(Subscription):
+    def __init__(self, bus: "ZenohBus", handler: LivelinessHandler) -> None:
+        self.bus, self.handler = bus, handler
+        self.known: set[str] = set()
+        self.active = True
+        self.entity: Any = None
+
+    def on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            node = str(sample.key_expr).rsplit("/", 1)[-1]
+            self.bus._queue.put((_LIVE, self, node, sample.kind == zenoh.SampleKind.PUT))
+        except Exception:  # pragma: no cover
+            log.exception("%s: liveliness callback failed", self.bus.node)
+
+    def undeclare(self) -> None:
+        if self.active:
+            self.active = False
+            self.bus._undeclare(self.entity)
+            self.bus._entities.discard(self)
+
+
+class _ZenohQueryable(Subscription):
+    def __init__(self, bus: "ZenohBus", keyexpr: str, handler: QueryHandler) -> None:
+        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
+        self.active = True
+        self.entity: Any = None
+
+    def on_query(self, query: zenoh.Query) -> None:
+        try:
+            asked = str(query.key_expr)
+            for body in self.handler(asked, str(query.parameters)):
+                key, data = self.bus._reply_bytes(body)
+                if intersects(key, asked):
+                    query.reply(key, data, encoding=_ENCODING)
+                else:
+                    log.warning("%s: reply on %s does not match query %s; dropped",
+                                self.bus.node, key, asked)
+        except Exception:
+            log.exception("%s: queryable %s failed", self.bus.node, self.keyexpr)
+        finally:
+            query.drop()  # finalise now: the getter gets its answer without waiting for timeout
+
+    def undeclare(self) -> None:
+        if self.active:
+            self.active = False
+            self.bus._undeclare(self.entity)
+            self.bus._entities.discard(self)
+
+
+class ZenohBus(Bus):
+    """A node's bus over a Zenoh client session.
+
+    Args:
+        node: this node's id (signs every message; the liveliness token is alive/<node>).
+        mission: the mission id (key prefix muster/v1/<mission>).
+        connect: router endpoint(s), e.g. "tcp/127.0.0.1:7447".
+        lease_ms: link lease; a frozen process loses its token after ~0.95 x lease.
+        connect_timeout_ms: how long to wait for a router before giving up.
+
+    Raises:
+        BusError: no router reachable in time, or a bad endpoint.
+    """
+
+    def __init__(self, node: str, mission: str, connect: str | Iterable[str], *,
+                 lease_ms: int = 1000, connect_timeout_ms: int = 5000) -> None:
+        self.node = check_id(node, "node id")
+        self.keys = KeySpace(mission)
+        self.stats = BusStats()
+        self._inbound = Inbound(self.keys, self.stats, self.node)
+        self._seq = itertools.count(1)
+        self._stats_lock = threading.Lock()  # replies are counted from zenoh's thread
+        self._queue: queue.SimpleQueue[tuple] = queue.SimpleQueue()
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._declared: dict[str, QoS] = {}
+        self._entities: set[Subscription] = set()
+        self._token: zenoh.LivelinessToken | None = None
+        self._closed = False
+        init_logging()
+        try:
+            config = client_config(connect, lease_ms=lease_ms,
+                                   connect_timeout_ms=connect_timeout_ms)
+            self._session = zenoh.open(config)
+        except (ValueError, zenoh.ZError) as exc:
+            raise BusError(f"node {node!r}: cannot connect to a router at {connect}: "
+                           f"{_short(exc)}") from None
+
+    # -- Bus -----------------------------------------------------------------------------------
+
+    def publish(self, body: Body, *, sim_time: float = 0.0, key: str | None = None) -> Envelope:
+        self._check_open()
+        env = make_envelope(self.node, next(self._seq), body, sim_time, time.time())
+        if key is None:
+            key = self.keys.for_body(self.node, body)
+        data = encode(env)
+        self._publisher(key, env.type).put(data, encoding=_ENCODING)
+        with self._stats_lock:
+            self.stats.published[env.type] += 1
+        return env
+
+    def subscribe(self, keyexpr: str, handler: MessageHandler, *,
+                  latest_only: bool = False) -> Subscription:
+        self._check_open()
+        sub = _ZenohSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
+        sub.entity = self._session.declare_subscriber(
+            keyexpr, zenoh.handlers.Callback(sub.on_sample, indirect=False))
+        self._entities.add(sub)
+        return sub
+
+    def declare_token(self) -> None:
+        self._check_open()
+        if self._token is None:
+            # Keep the reference: a collected token is undeclared (ZENOH.md §4.8).
+            self._token = self._session.liveliness().declare_token(self.keys.alive(self.node))
+
+    def watch_liveliness(self, handler: LivelinessHandler) -> Subscription:
+        self._check_open()
+        watcher = _ZenohWatcher(self, handler)
+        # history=True: tokens alive now are reported too, and no concurrent join is missed
+        # (ZENOH.md §4.7).
+        watcher.entity = self._session.liveliness().declare_subscriber(
+            self.keys.alive_all(), zenoh.handlers.Callback(watcher.on_sample, indirect=False),
+            history=True)
+        self._entities.add(watcher)
+        return watcher
+
+    def declare_queryable(self, keyexpr: str, handler: QueryHandler) -> Subscription:
+        self._check_open()
+        queryable = _ZenohQueryable(self, check_keyexpr(keyexpr), handler)
+        queryable.entity = self._session.declare_queryable(
+            keyexpr, zenoh.handlers.Callback(queryable.on_query, indirect=False))
+        self._entities.add(queryable)
+        return queryable
+
+    def get(self, keyexpr: str, *, params: str = "", timeout: float = 1.0) -> list[Envelope]:
+        self._check_open()
+        check_keyexpr(keyexpr)
+        selector = f"{keyexpr}?{params}" if params else keyexpr
+        replies = self._session.get(selector, timeout=timeout,
+                                    consolidation=zenoh.ConsolidationMode.NONE)
+        out: list[Envelope] = []
+        for reply in replies:
+            sample = reply.ok
+            if sample is None:
+                log.debug("%s: get %s: error reply %s", self.node, selector,
+                          reply.err.payload.to_string() if reply.err else "?")
+                continue
+            env = self._inbound.accept(str(sample.key_expr), sample.payload.to_bytes())
+            if env is not None:
+                out.append(env)
+        return out
+
+    def alive_nodes(self, timeout: float = 1.0) -> set[str]:
+        """Ask the network which tokens are alive (liveliness().get) and send every watcher the
+        events its view is missing; returns the node ids."""
+        self._check_open()
+        nodes = set()
+        for reply in self._session.liveliness().get(self.keys.alive_all(), timeout=timeout):
+            if reply.ok is not None:
+                nodes.add(str(reply.ok.key_expr).rsplit("/", 1)[-1])
+        for entity in list(self._entities):
+            if isinstance(entity, _ZenohWatcher) and entity.active:
+                for node in nodes - entity.known:
+                    self._queue.put((_LIVE, entity, node, True))
+                for node in entity.known - nodes:
+                    self._queue.put((_LIVE, entity, node, False))
+        return nodes
+
+    def router_connected(self) -> bool:
+        if self._closed:
+            return False
+        try:
+            return bool(self._session.info.routers_zid())
+        except zenoh.ZError:
+            return False
+
+    def poll(self, timeout: float = 0.0) -> int:
+        if self._closed:
+            return 0
+        try:
+            first = self._queue.get(timeout=timeout) if timeout > 0 else self._queue.get_nowait()
+        except queue.Empty:
+            return 0
+        dispatched = self._dispatch(first)
+        # Only what is queued now, so a flood cannot keep poll() from returning.
+        for _ in range(self._queue.qsize()):
+            if self._closed:
+                break
+            try:
+                item = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            dispatched += self._dispatch(item)
+        return dispatched
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._queue.put((_WAKE,))  # a poll() blocked in another thread returns now
+        for entity in list(self._entities):
+            entity.undeclare()
+        if self._token is not None:
+            self._undeclare(self._token)
+            self._token = None
+        for publisher in self._publishers.values():
+            self._undeclare(publisher)
+        self._publishers.clear()
+        try:
+            self._session.close()
+        except zenoh.ZError as exc:
+            log.warning("%s: closing the zenoh session: %s", self.node, _short(exc))
+
+    # -- zenoh-only ----------------------------------------------------------------------------
+
+    def declared_qos(self, key: str) -> QoS | None:
+        """The QoS of the publisher declared for `key` (None before the first publish)."""
+        return self._declared.get(key)
+
+    def wait_subscribers(self, key: str, type_name: str, timeout: float = 5.0) -> bool:
+        """Wait until some subscriber matches `key` (the publisher's matching status); True if
+        one does. Useful right after a peer subscribed, before its declaration reached us."""
+        return _wait_matching(self._publisher(key, type_name), timeout)
+
+    def wait_queryable(self, keyexpr: str, timeout: float = 5.0) -> bool:
+        """Wait until some queryable matches `keyexpr`; True if one does."""
+        self._check_open()
+        querier = self._session.declare_querier(check_keyexpr(keyexpr))
+        try:
+            return _wait_matching(querier, timeout)
+        finally:
+            self._undeclare(querier)
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The underlying session (tests and tools; do not close it yourself)."""
+        return self._session
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BusClosed(f"bus of node {self.node!r} is closed")
+
+    def _publisher(self, key: str, type_name: str) -> zenoh.Publisher:
+        publisher = self._publishers.get(key)
+        if publisher is None:
+            qos = qos_for(type_name)
+            publisher = self._session.declare_publisher(
+                key, encoding=_ENCODING, congestion_control=_CONGESTION[qos.congestion],
+                priority=_PRIORITY[qos.priority], express=qos.express)
+            if len(self._publishers) >= _MAX_PUBLISHERS:
+                oldest = next(iter(self._publishers))
+                self._undeclare(self._publishers.pop(oldest))
+                self._declared.pop(oldest, None)
+            self._publishers[key] = publisher
+            self._declared[key] = qos
+        return publisher
+
+    def _reply_bytes(self, body: Body) -> tuple[str, bytes]:
+        env = make_envelope(self.node, next(self._seq), body, 0.0, time.time())
+        with self._stats_lock:
+            self.stats.published[env.type] += 1
+        return self.keys.for_body(self.node, body), encode(env)
+
+    def _dispatch(self, item: tuple) -> int:
+        kind = item[0]
+        if kind == _MSG:
+            _, sub, key, data = item
+        elif kind == _LATEST:
+            _, sub, key = item
+            data = sub.take_latest(key)
+            if data is None:
+                return 0
+        elif kind == _LIVE:
+            _, watcher, node, alive = item
+            if not watcher.active or alive == (node in watcher.known):
+                return 0
+            (watcher.known.add if alive else watcher.known.discard)(node)
+            watcher.handler(node, alive)
+            return 1
+        else:
+            return 0
+        if not sub.active:
+            return 0
+        env = self._inbound.accept(key, data)
+        if env is None:
+            return 0
+        sub.handler(key, env)
+        return 1
+
+    def _undeclare(self, entity: Any) -> None:
+        if entity is None:
+            return
+        try:
+            entity.undeclare()
+        except zenoh.ZError:
+            pass  # already gone with the session
+
+
+def _wait_matching(entity: Any, timeout: float) -> bool:
+    """Wait until a publisher's or querier's matching status is true (bounded by `timeout`)."""
+    # (The stubs say `matching_status` is a bool; at run time it is a MatchingStatus object.)
+    if entity.matching_status.matching:
+        return True
+    matched = threading.Event()
+
+    def on_status(status: zenoh.MatchingStatus) -> None:
+        if status.matching:
+            matched.set()
+
+    listener = entity.declare_matching_listener(zenoh.handlers.Callback(on_status,
+                                                                        indirect=False))
+    try:
+        return entity.matching_status.matching or matched.wait(timeout)
+    finally:
+        try:
+            listener.undeclare()
+        except zenoh.ZError:
+            pass
+
+
+def _short(exc: BaseException) -> str:
+    """A zenoh error without its Rust source location ('... at /root/.cargo/...rs:61.')."""
+    text = str(exc)
+    cut = text.find(" at /")
+    return text[:cut] if cut > 0 else text
+

@@ -1,0 +1,135 @@
+"""Zenoh configurations for muster processes, always built explicitly (ZENOH.md §0.2).
+
+The defaults would listen on every interface and multicast-scout the LAN; muster never relies on
+either: every process is a client of a router named by endpoint, and routers list their listen
+and connect endpoints. Endpoints are checked here first so a typo gets a sentence, not a Rust
+source location.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import zenoh
+
+DEFAULT_ROUTER_ENDPOINT = "tcp/127.0.0.1:7447"
+PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws", "unixsock-stream")
+
+# proto/host:port, host = name, IPv4 or [IPv6]; optional ?metadata and #config suffixes.
+_ENDPOINT_RE = re.compile(r"^(?P<proto>[a-z-]+)/(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+)"
+                          r":(?P<port>[0-9]+)(?:[?#].*)?$")
+
+_log_initialised = False
+
+
+class EndpointError(ValueError):
+    """An endpoint string muster cannot use; the message says what is wrong."""
+
+
+def check_endpoint(endpoint: str, *, allow_port_zero: bool = False) -> str:
+    """Return `endpoint` if it looks like `tcp/127.0.0.1:7447`; raise EndpointError otherwise."""
+    if endpoint.startswith("unixsock-stream/"):
+        if len(endpoint) <= len("unixsock-stream/"):
+            raise EndpointError(f"bad endpoint {endpoint!r}: missing socket path")
+        return endpoint
+    m = _ENDPOINT_RE.match(endpoint)
+    if m is None:
+        raise EndpointError(f"bad endpoint {endpoint!r}: expected PROTO/HOST:PORT, "
+                            f"e.g. {DEFAULT_ROUTER_ENDPOINT}")
+    if m["proto"] not in PROTOCOLS:
+        raise EndpointError(f"bad endpoint {endpoint!r}: unknown protocol {m['proto']!r} "
+                            f"(use one of {', '.join(PROTOCOLS)})")
+    port = int(m["port"])
+    if port > 65535 or (port == 0 and not allow_port_zero):
+        raise EndpointError(f"bad endpoint {endpoint!r}: port must be 1-65535")
+    return endpoint
+
+
+def init_logging(level: str = "error") -> None:
+    """Initialise zenoh's (Rust) logging once per process; RUST_LOG overrides `level`.
+
+    Zenoh logs to stdout (ZENOH.md §1.10); "error" keeps stdout usable for readiness lines.
+    Only the first call in a process has an effect, as in zenoh itself.
+    """
+    global _log_initialised
+    if not _log_initialised:
+        _log_initialised = True
+        zenoh.init_log_from_env_or(level)
+
+
+def make_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[str] = (),
+                extra: Mapping[str, Any] | None = None,
+                base: zenoh.Config | None = None) -> zenoh.Config:
+    """A zenoh.Config with mode, endpoints and multicast scouting off, plus `extra` settings
+    given as {"path/in/config": python value}."""
+    cfg = base if base is not None else zenoh.Config()
+    cfg.insert_json5("mode", json.dumps(mode))  # values are JSON5 text: '"client"'
+    cfg.insert_json5("scouting/multicast/enabled", "false")
+    cfg.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    cfg.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    for path, value in (extra or {}).items():
+        cfg.insert_json5(path, json.dumps(value))
+    return cfg
+
+
+def client_config(connect: str | Iterable[str], *, lease_ms: int = 1000,
+                  connect_timeout_ms: int = 5000) -> zenoh.Config:
+    """Config of a muster client: connects to the given router(s), never listens.
+
+    `lease_ms` bounds how long a frozen process keeps its liveliness token (~0.95 x lease, ZENOH.md
+    §2.1); reconnection after a router restart is retried every 100 ms up to 1 s.
+    """
+    endpoints = [connect] if isinstance(connect, str) else list(connect)
+    if not endpoints:
+        raise EndpointError("no router endpoint to connect to")
+    for ep in endpoints:
+        check_endpoint(ep)
+    return make_config("client", connect=endpoints, extra={
+        "connect/timeout_ms": connect_timeout_ms,
+        "connect/exit_on_failure": True,
+        "connect/retry": {"period_init_ms": 100, "period_max_ms": 1000,
+                          "period_increase_factor": 2},
+        "transport/link/tx/lease": lease_ms,
+    })
+
+
+def router_config(listen: Iterable[str] = (), connect: Iterable[str] = (), *,
+                  config_file: str | None = None, lease_ms: int = 1000) -> zenoh.Config:
+    """Config of a muster router. A config file is the base; `listen`/`connect` given here
+    replace its endpoints. Without any listen endpoint the router listens on
+    DEFAULT_ROUTER_ENDPOINT (loopback only). Multicast scouting is always off."""
+    listen, connect = list(listen), list(connect)
+    for ep in listen:
+        check_endpoint(ep)
+    for ep in connect:
+        check_endpoint(ep)
+    base = zenoh.Config.from_file(config_file) if config_file else None
+    extra: dict[str, Any] = {}
+    if base is not None:
+        listen = listen or _endpoints_in_file(base, "listen/endpoints")
+        connect = connect or _endpoints_in_file(base, "connect/endpoints")
+    if base is None or not _set_in_file(base, "transport/link/tx/lease"):
+        extra["transport/link/tx/lease"] = lease_ms
+    if base is None or not _set_in_file(base, "scouting/delay"):
+        # open() otherwise waits 500 ms for scouting results; with multicast off none come.
+        extra["scouting/delay"] = 0
+    return make_config("router", listen=listen or [DEFAULT_ROUTER_ENDPOINT], connect=connect,
+                       extra=extra, base=base)
+
+
+def _set_in_file(cfg: zenoh.Config, path: str) -> bool:
+    """True when the loaded file changed `path` from zenoh's built-in default."""
+    return cfg.get_json(path) != zenoh.Config().get_json(path)
+
+
+def _endpoints_in_file(cfg: zenoh.Config, path: str) -> list[str]:
+    # The built-in default is a per-mode map listening on all interfaces: never inherit it.
+    if not _set_in_file(cfg, path):
+        return []
+    value = json.loads(cfg.get_json(path))
+    if isinstance(value, dict):
+        value = value.get("router", [])
+    return [str(v) for v in value]

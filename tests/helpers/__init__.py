@@ -1,0 +1,1 @@
+"""Shared test helpers: child processes (procs.py), a ZenohBus child for liveliness tests."""
