@@ -12,7 +12,7 @@ import math
 import re
 from typing import Any
 
-_BARE = re.compile(r"^[A-Za-z0-9_-]+$")
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
 _ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",
             "\r": "\\r"}
 
@@ -29,7 +29,7 @@ def dumps(doc: dict[str, Any]) -> str:
 
 
 def key(k: str) -> str:
-    return k if _BARE.match(k) else string(k)
+    return k if _BARE.fullmatch(k) else string(k)
 
 
 def string(s: str) -> str:

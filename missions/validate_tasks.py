@@ -192,7 +192,7 @@ def _check_role_counts(c: Checker, i: int, t: Task, capable: list[list[Robot]],
                        have: dict[str, int]) -> bool:
     w = _where(c, i, t)
     short = i in c.ctx.short_form
-    ok = True
+    ok = all(1 <= r.count <= MAX_ROLE_COUNT for r in t.roles)  # else reported by _check_roles
     for k, (role, robots) in enumerate(zip(t.roles, capable)):
         rw = f"{w}.reqcap" if short else f"{w}.roles[{k}].caps"
         missing = [cap for cap in role.caps if cap not in have]

@@ -1,0 +1,54 @@
+"""Generators: valid, deterministic per seed, the sizes benchmarks ask for."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pytest
+
+from missions.generate import ALL_KINDS, random_mission, warehouse_like
+from missions.summary import summarize
+from missions.validate import validate_mission
+
+
+def test_deterministic_and_seed_sensitive() -> None:
+    a = random_mission(40, 8, seed=11)
+    assert a == random_mission(40, 8, seed=11)
+    assert a != random_mission(40, 8, seed=12)
+
+
+def test_hundred_tasks_mix_types_and_coalitions() -> None:
+    m = random_mission(100, 10, seed=1, max_reqno=3)
+    assert len(m.tasks) == 100 and len(m.robots) == 10
+    assert validate_mission(m) == []
+    kinds = Counter(t.type for t in m.tasks)
+    assert set(kinds) == {"push", "carry", "inspect", "dwell"}
+    assert max(t.reqno for t in m.tasks) >= 3 and any(len(t.roles) > 1 for t in m.tasks)
+    assert summarize(m).depth > 2  # a real DAG, not a flat list
+
+
+def test_fifty_robots() -> None:
+    m = random_mission(20, 50, seed=5)
+    assert len(m.robots) == 50 and len({r.pose for r in m.robots}) == 50
+
+
+def test_kinds_limited_to_what_fleet_can_do() -> None:
+    m = random_mission(30, 1, seed=2, kinds=ALL_KINDS)  # one gripper: no camera tasks
+    assert not {"inspect", "board"} & {t.type for t in m.tasks}
+    with pytest.raises(ValueError):
+        random_mission(5, 2, seed=0, kinds=("inspect",))
+    with pytest.raises(ValueError):
+        random_mission(5, 2, seed=0, kinds=("fly",))
+
+
+def test_all_kinds() -> None:
+    m = random_mission(60, 6, seed=4, kinds=ALL_KINDS)
+    assert {t.type for t in m.tasks} == set(ALL_KINDS)
+
+
+def test_warehouse_like() -> None:
+    m = warehouse_like(25, 6, seed=9)
+    assert len(m.tasks) == 25 and {t.type for t in m.tasks} == {"carry"}
+    centre = m.arena.zone("centre").rect
+    assert not any(centre.contains(*i.pos) for i in m.items)
+    assert m == warehouse_like(25, 6, seed=9)
