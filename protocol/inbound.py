@@ -15,7 +15,7 @@ from .codec import decode
 from . import errors
 from .errors import ForeignVersion, ProtocolError
 from .keys import KeyError_, KeySpace, ParsedKey, parse_key
-from .messages import Envelope
+from .messages import Body, Command, Envelope
 
 # Rejection reasons (the keys of BusStats.rejected). Bytes the codec refuses are counted under
 # the codec's own `ProtocolError.code` (protocol.errors), so a counter says what was wrong.
@@ -92,11 +92,11 @@ class Inbound:
         if parsed.family != "mission" and env.sender != publisher:
             return self._reject(SENDER_MISMATCH, publisher,
                                 f"{key}: envelope sender {env.sender!r}")
-        try:
-            expected = self.keys.for_body(env.sender, env.body)
-        except KeyError_:
-            expected = None
-        if expected != key:
+        if not _on_its_key(parsed, env):
+            try:
+                expected = self.keys.for_body(env.sender, env.body)
+            except KeyError_:
+                expected = "no key"
             return self._reject(KEY_MISMATCH, publisher,
                                 f"{key}: a {env.type} from {env.sender!r} belongs on {expected}")
         self.stats.received[env.type] += 1
@@ -109,3 +109,54 @@ class Inbound:
             log.warning("%s: rejected (%s) %s; further %s rejections from this publisher are "
                         "counted, not logged", self.node, reason, detail, reason)
         return None
+
+
+# The key family of each envelope type, as `KeySpace.for_body` assigns it.
+_FAMILY_OF_TYPE = {"status": "status", "intent": "intent", "auction": "auction", "bid": "bid",
+                   "no_bid": "bid", "award": "award", "join": "join", "leave": "leave",
+                   "task_event": "task", "world_state": "world", "command": "cmd",
+                   "fault": "fault", "snapshot": "snapshot", "mission": "mission"}
+_TASK_AND_SENDER = frozenset(("intent", "auction", "bid", "award", "join", "leave"))
+
+
+def _on_its_key(parsed: ParsedKey, env: Envelope) -> bool:
+    """`keys.for_body(env.sender, env.body)` is the key `parsed` came from, without building it.
+
+    The key already parsed (valid ids, right mission), so comparing its chunks is enough; a test
+    checks this agrees with `for_body` for every body type.
+    """
+    family = _FAMILY_OF_TYPE.get(env.type)
+    if family != parsed.family:
+        return False
+    parts, body = parsed.parts, env.body
+    if family in _TASK_AND_SENDER:
+        return parts == (body.task, env.sender)
+    if family in ("status", "fault", "snapshot"):
+        return parts == (env.sender,)
+    if family == "task":
+        return parts == (body.task,)
+    if family == "cmd":
+        return parts == (body.robot,)
+    return True  # world/state and mission: the family says it all
+
+
+class KeyCache:
+    """`keys.for_body(node, body)` for a publishing node, memoised: the key depends only on the
+    body's class and its `task` / `robot` ids (Command), so hot publishers skip the id checks."""
+
+    _MAX = 65536
+
+    def __init__(self, keys: KeySpace, node: str) -> None:
+        self.keys, self.node = keys, node
+        self._cache: dict[tuple, str] = {}
+
+    def key(self, body: Body) -> str:
+        cls = type(body)
+        memo = (cls, getattr(body, "task", None), body.robot if cls is Command else None)
+        key = self._cache.get(memo)
+        if key is None:
+            key = self.keys.for_body(self.node, body)
+            if len(self._cache) >= self._MAX:
+                self._cache.clear()
+            self._cache[memo] = key
+        return key

@@ -37,7 +37,7 @@ from .bus import (Bus, BusClosed, BusStats, LivelinessHandler, MessageHandler, Q
                   Subscription)
 from .codec import decode, encode, make_envelope
 from .errors import ProtocolError
-from .inbound import Inbound
+from .inbound import Inbound, KeyCache
 from .keyexpr import check_keyexpr, intersects
 from .keys import KeySpace, check_id
 from .messages import Body, Envelope
@@ -280,6 +280,7 @@ class MemoryBus(Bus):
         self._watchers: list[_MemWatcher] = []
         self._queryables: list[_MemQueryable] = []
         self._declared: dict[str, QoS] = {}
+        self._key_cache = KeyCache(self.keys, self.node)
         self._token = False
         self._alive = True  # False once killed or closed
         self._closed = False
@@ -290,7 +291,7 @@ class MemoryBus(Bus):
         self._check_open()
         env = make_envelope(self.node, next(self._seq), body, sim_time, self.network.now)
         if key is None:
-            key = self.keys.for_body(self.node, body)
+            key = self._key_cache.key(body)
         if key not in self._declared:  # as ZenohBus declares one publisher per key
             self._declared[key] = qos_for(env.type)
         data = encode(env)

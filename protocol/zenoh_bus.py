@@ -27,7 +27,7 @@ import zenoh
 from .bus import (Bus, BusClosed, BusError, BusStats, LivelinessHandler, MessageHandler,
                   QueryHandler, Subscription)
 from .codec import encode, make_envelope
-from .inbound import Inbound
+from .inbound import Inbound, KeyCache
 from .keyexpr import check_keyexpr, intersects
 from .keys import KeySpace, check_id
 from .messages import Body, Envelope
@@ -160,6 +160,7 @@ class ZenohBus(Bus):
         self._queue: queue.SimpleQueue[tuple] = queue.SimpleQueue()
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._declared: dict[str, QoS] = {}
+        self._key_cache = KeyCache(self.keys, self.node)
         self._entities: set[Subscription] = set()
         self._token: zenoh.LivelinessToken | None = None
         self._closed = False
@@ -178,7 +179,7 @@ class ZenohBus(Bus):
         self._check_open()
         env = make_envelope(self.node, next(self._seq), body, sim_time, time.time())
         if key is None:
-            key = self.keys.for_body(self.node, body)
+            key = self._key_cache.key(body)
         data = encode(env)
         self._publisher(key, env.type).put(data, encoding=_ENCODING)
         with self._stats_lock:

@@ -1,0 +1,60 @@
+"""The shared receive path: its shortcuts agree with `KeySpace.for_body`."""
+
+from __future__ import annotations
+
+import itertools
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from protocol.bus import BusStats
+from protocol.codec import encode, make_envelope
+from protocol.inbound import KEY_MISMATCH, SENDER_MISMATCH, Inbound, KeyCache, _on_its_key
+from protocol.keys import KeySpace, parse_key
+from tests.protocol.bus_harness import EXAMPLES, MISSION
+from tests.protocol.wire_strategies import envelopes
+
+KEYS = KeySpace(MISSION)
+NODES = ("r1", "r2", "r3", "world", "launcher")
+TASKS = ("t1", "t2")
+
+
+def candidate_keys() -> list[str]:
+    out = [KEYS.world_state(), KEYS.mission_key()]
+    for node in NODES:
+        out += [KEYS.status(node), KEYS.cmd(node), KEYS.fault(node), KEYS.snapshot(node)]
+        for task in TASKS:
+            out += [KEYS.intent(task, node), KEYS.auction(task, node), KEYS.bid(task, node),
+                    KEYS.award(task, node), KEYS.join(task, node), KEYS.leave(task, node)]
+    out += [KEYS.task(task) for task in TASKS]
+    return out
+
+
+def test_key_shortcut_agrees_with_for_body_for_every_type_sender_and_key():
+    for (sender, body), key in itertools.product(
+            [(node, body) for node in NODES for _, body in EXAMPLES.values()], candidate_keys()):
+        env = make_envelope(sender, 1, body)
+        assert _on_its_key(parse_key(key), env) == (KEYS.for_body(sender, body) == key), (key, env)
+
+
+@settings(max_examples=200, deadline=None)
+@given(envelopes())
+def test_key_shortcut_agrees_with_for_body_on_generated_messages(env):
+    key = KEYS.for_body(env.sender, env.body)
+    assert _on_its_key(parse_key(key), env)
+    assert KeyCache(KEYS, env.sender).key(env.body) == key
+
+
+@given(st.sampled_from(sorted(EXAMPLES)))
+def test_accept_takes_the_right_key_and_rejects_the_others(type_name):
+    sender, body = EXAMPLES[type_name]
+    data = encode(make_envelope(sender, 1, body))
+    inbound = Inbound(KEYS, BusStats(), "monitor")
+    right = KEYS.for_body(sender, body)
+    assert inbound.accept(right, data).body == body
+    for key in candidate_keys():
+        if key != right:
+            assert inbound.accept(key, data) is None
+    rejected = inbound.stats.rejected
+    assert set(rejected) <= {SENDER_MISMATCH, KEY_MISMATCH}
+    assert sum(rejected.values()) == len(candidate_keys()) - 1
