@@ -41,6 +41,7 @@ _HEADER_SPECS = tuple(FieldSpec(f.name, rule_for(_HINTS[f.name], f.metadata), MI
 _fast_header = compile_fields("envelope_header", _HEADER_SPECS)
 for _cls in BODY_TYPES:  # compile every decoder now: a rule messages.py breaks fails at import
     decoder_for(_cls)
+del _cls
 
 
 def make_envelope(sender: str, seq: int, body: Body, sim_time: float = 0.0,

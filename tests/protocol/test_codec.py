@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from dataclasses import MISSING, fields, replace
+from pathlib import Path
 
 import msgpack
 import pytest
@@ -18,6 +21,7 @@ from protocol.fastpath import decoder_for
 from protocol.validate import check, check_map, field_specs
 from tests.protocol.wire_strategies import EXAMPLES, STATUS, envelopes, instances
 
+ROOT = Path(__file__).resolve().parents[2]
 NESTED = (m.Role, m.Member, m.RobotState, m.ObjectState, m.TaskBelief)
 NESTED_EXAMPLES = {m.Role: EXAMPLES["auction"].roles[0], m.Member: EXAMPLES["award"].members[1],
                    m.RobotState: EXAMPLES["world_state"].robots[1],
@@ -319,3 +323,10 @@ def test_compiled_decoder_matches_reference_on_valid_maps(cls: type) -> None:
                            use_list=False)
     body = body["body"] if cls in m.BODY_TYPES else body
     assert decoder_for(cls)(body) == check_map(cls, body) == example
+
+
+def test_package_exports_and_importing_protocol_does_not_load_zenoh() -> None:
+    import protocol
+    assert all(hasattr(protocol, name) for name in protocol.__all__)
+    code = "import sys, protocol; sys.exit('zenoh' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], cwd=ROOT).returncode == 0

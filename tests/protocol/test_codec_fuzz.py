@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import msgpack
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -193,12 +194,13 @@ def compare_decoders(obj: Any) -> None:
     assert verdicts[0] == verdicts[1], (body, verdicts)
 
 
-def test_seeded_mutation_loop_only_raises_protocol_error() -> None:
+@pytest.mark.parametrize("n", [N_MUTATIONS], ids=[f"{N_MUTATIONS}_inputs"])  # count in the id
+def test_seeded_mutation_loop_only_raises_protocol_error(n: int) -> None:
     rng = random.Random(SEED)
     seeds = corpus()
     out = Outcomes()
     compared = 0
-    for i in range(N_MUTATIONS):
+    for i in range(n):
         base = rng.choice(seeds)
         if i % 5 < 2:
             data = base
@@ -219,8 +221,8 @@ def test_seeded_mutation_loop_only_raises_protocol_error() -> None:
     out.check()
     print(f"\nfuzz: {out.tried} mutated inputs, {out.rejected} rejected, {out.accepted} accepted, "
           f"{compared} compiled/reference comparisons")
-    assert out.tried == N_MUTATIONS >= 100_000
-    assert out.rejected > 0.5 * N_MUTATIONS and out.accepted > 1000  # both paths exercised
+    assert out.tried == n >= 100_000
+    assert out.rejected > 0.5 * n and out.accepted > 1000  # both paths exercised
 
 
 # -------------------------------------------------------------------------------- hypothesis
