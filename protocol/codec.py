@@ -36,8 +36,9 @@ _FIELD_NAMES: dict[type, tuple[str, ...]] = {
     c: tuple(f.name for f in fields(c)) for c in _WIRE_CLASSES}
 # The envelope fields between type and body, checked by rules from Envelope's field metadata.
 _HINTS = get_type_hints(Envelope)
+_HEADER_FIELDS = ("sender", "seq", "sim_time", "wall_time")
 _HEADER_SPECS = tuple(FieldSpec(f.name, rule_for(_HINTS[f.name], f.metadata), MISSING)
-                      for f in fields(Envelope) if f.name in ("sender", "seq", "sim_time", "wall_time"))
+                      for f in fields(Envelope) if f.name in _HEADER_FIELDS)
 _fast_header = compile_fields("envelope_header", _HEADER_SPECS)
 for _cls in BODY_TYPES:  # compile every decoder now: a rule messages.py breaks fails at import
     decoder_for(_cls)

@@ -87,7 +87,8 @@ def _compile(name: str, specs: tuple[FieldSpec, ...], tail: list[str], fail: str
     return fn
 
 
-def compile_fields(name: str, specs: tuple[FieldSpec, ...]) -> Callable[[Any], tuple[Any, ...] | None]:
+def compile_fields(name: str,
+                   specs: tuple[FieldSpec, ...]) -> Callable[[Any], tuple[Any, ...] | None]:
     """A checker of the fields `specs` of a map: the tuple of their values, or None if any fails."""
     values = "".join(f"f{n}, " for n in range(len(specs)))
     return _compile(name, specs, [f"return ({values})"], "return None", {})

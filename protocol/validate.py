@@ -30,7 +30,7 @@ ABSENT = object()
 
 @dataclass(frozen=True)
 class Rule:
-    """What one wire value must be. `kind`: bool, int, float, id, str, map, array or pair."""
+    """What one wire value must be. `kind`: bool, int, float, id, str, map or array."""
 
     kind: str
     lo: float = -math.inf
@@ -40,7 +40,6 @@ class Rule:
     max_len: int = 0  # str: characters; array: elements
     choices: tuple[str, ...] | None = None  # str: allowed values ("" too when optional)
     item: Rule | None = None  # array: every element
-    items: tuple[Rule, ...] = ()  # pair: each element (the envelope's version)
     cls: type | None = None  # map: the dataclass
 
 
@@ -73,11 +72,10 @@ def rule_for(tp: Any, meta: Mapping[str, Any], default: Any = MISSING) -> Rule:
     if get_origin(tp) is tuple:
         args = get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
-            item_meta = {"ident": meta.get("ident"), "max_len": meta.get("item_max_len", MAX_TEXT_LEN),
-                         "lo": lo, "hi": hi}
+            item_meta = {"ident": meta.get("ident"), "lo": lo, "hi": hi,
+                         "max_len": meta.get("item_max_len", MAX_TEXT_LEN)}
             return Rule("array", max_len=meta.get("max_len", MAX_LIST_LEN),
                         item=rule_for(args[0], item_meta))
-        return Rule("pair", items=tuple(rule_for(a, meta) for a in args))
     # A field type messages.py uses but no rule covers is our bug: fail when the codec loads.
     raise TypeError(f"no wire rule for field type {tp!r}")
 
@@ -147,18 +145,13 @@ def _check_str(r: Rule, v: Any) -> str:
 def _check_array(r: Rule, v: Any) -> tuple[Any, ...]:
     if type(v) is not tuple:
         raise ProtocolError(f"expected an array, got {type_name(v)}")
-    if r.kind == "pair":
-        if len(v) != len(r.items):
-            raise ProtocolError(f"expected an array of {len(r.items)}, got {len(v)} elements")
-        pairs = list(zip(r.items, v))
-    else:
-        if len(v) > r.max_len:
-            raise ProtocolError(f"array of {len(v)} elements, limit {r.max_len}")
-        pairs = [(r.item, x) for x in v]
+    if len(v) > r.max_len:
+        raise ProtocolError(f"array of {len(v)} elements, limit {r.max_len}")
+    item = check(r.item)
     out = []
-    for i, (item, x) in enumerate(pairs):
+    for i, x in enumerate(v):
         try:
-            out.append(check(item)(x))
+            out.append(item(x))
         except ProtocolError as e:
             raise e.at(f"[{i}]") from None
     return tuple(out)
@@ -195,7 +188,7 @@ def check(rule: Rule) -> Converter:
         return lambda v: _check_number(rule, v)
     if rule.kind in ("id", "str"):
         return lambda v: _check_str(rule, v)
-    if rule.kind in ("array", "pair"):
+    if rule.kind == "array":
         return lambda v: _check_array(rule, v)
     cls = rule.cls
     return lambda v: check_map(cls, v)

@@ -108,7 +108,8 @@ def test_wire_layout_is_the_documented_map() -> None:
 
 @pytest.mark.parametrize("field,value", [
     ("x", math.nan), ("x", math.inf), ("x", -math.inf), ("x", 1e7), ("x", True), ("x", "1"),
-    ("x", None), ("battery", -0.5), ("role", 1.0), ("role", True), ("role", -2), ("role", 2**64 - 1),
+    ("x", None), ("battery", -0.5), ("role", 1.0), ("role", True), ("role", -2),
+    ("role", 2**64 - 1),
     ("state", "dancing"), ("state", 3), ("task", "a/b"), ("task", "*"), ("task", "a b"),
     ("task", "x" * 65), ("robot", ""), ("strategy", "s" * 33), ("strategy", b"dptss"),
     ("achieved", 10**6 + 1),
@@ -182,7 +183,8 @@ def test_envelope_violations() -> None:
                                ("sim_time", math.nan, "sim_time"), ("sim_time", -1.0, "sim_time"),
                                ("wall_time", math.inf, "wall_time"), ("version", [1], "version"),
                                ("version", [1, -1], "version"), ("version", "1.0", "version"),
-                               ("version", [1, 0, 0], "version"), ("version", [True, 0], "version")]:
+                               ("version", [1, 0, 0], "version"),
+                               ("version", [True, 0], "version")]:
         reject({**base, field: value}, BAD_ENVELOPE, path)
     for field in ("version", "sender", "seq", "sim_time", "wall_time", "body"):
         w = dict(base)

@@ -143,7 +143,8 @@ def test_limits_in_the_document_are_the_code_limits() -> None:
 
 if __name__ == "__main__":  # print the tables' mechanical columns, for writing the document
     for cls in m.BODY_TYPES + NESTED:
-        print(f"\n#### {cls.__name__}\n| field | type | rule | default | meaning |\n|--|--|--|--|--|")
+        print(f"\n#### {cls.__name__}\n| field | type | rule | default | meaning |")
+        print("|--|--|--|--|--|")
         for row in expected_rows(cls):
             print("| " + " | ".join(f"`{c}`" if i == 0 else c.replace("|", "\\|")
                                     for i, c in enumerate(row)) + " |  |")

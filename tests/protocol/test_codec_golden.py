@@ -73,7 +73,8 @@ V1_0: dict[str, tuple[str, int, float, float, object]] = {
 
 def envelope_of(type_: str, version: tuple[int, int] = (1, 0)) -> m.Envelope:
     sender, seq, sim_time, wall_time, body = V1_0[type_]
-    return m.Envelope(version, type_, sender, seq, sim_time, wall_time, body)  # type: ignore[arg-type]
+    return m.Envelope(version, type_, sender, seq, sim_time, wall_time,
+                      body)  # type: ignore[arg-type]
 
 
 def test_every_message_type_has_a_v1_0_fixture() -> None:

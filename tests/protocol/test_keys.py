@@ -101,7 +101,8 @@ def test_parse_key_inverts_every_builder(mission: str, task: str, robot: str) ->
 
 @pytest.mark.parametrize("key", [
     "muster/v2/warehouse/status/r1", "other/v1/warehouse/status/r1", "muster/v1/warehouse",
-    "muster/v1/warehouse/statuses/r1", "muster/v1/warehouse/status", "muster/v1/warehouse/status/r1/x",
+    "muster/v1/warehouse/statuses/r1", "muster/v1/warehouse/status",
+    "muster/v1/warehouse/status/r1/x",
     "muster/v1/warehouse/status/*", "muster/v1/warehouse/bid/**", "muster/v1/*/status/r1",
     "muster/v1/warehouse/status/", "muster/v1/warehouse/world/other", "muster/v1/warehouse/world",
     "muster/v1/warehouse/intent/t1", "muster/v1/warehouse/mission/x", "",

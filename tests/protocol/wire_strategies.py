@@ -42,7 +42,8 @@ def for_rule(rule: Rule) -> st.SearchStrategy:
             return st.sampled_from(rule.choices)
         return st.text(max_size=min(rule.max_len, MAX_GENERATED_TEXT))
     if k == "array":
-        return st.lists(for_rule(rule.item), max_size=min(rule.max_len, MAX_GENERATED_LEN)).map(tuple)
+        size = min(rule.max_len, MAX_GENERATED_LEN)
+        return st.lists(for_rule(rule.item), max_size=size).map(tuple)
     if k == "map":
         return instances(rule.cls)
     raise AssertionError(f"no strategy for {rule}")
