@@ -37,7 +37,8 @@ def load_mission(path: str | Path) -> Mission:
     except FileNotFoundError:
         raise MissionError([Problem(name, "file", "no such file")]) from None
     except IsADirectoryError:
-        raise MissionError([Problem(name, "file", "is a directory, expected a .toml file")]) from None
+        raise MissionError([Problem(name, "file", "is a directory, expected a .toml file")]
+                           ) from None
     except PermissionError:
         raise MissionError([Problem(name, "file", "permission denied")]) from None
     except UnicodeDecodeError as exc:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import random
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 from protocol.messages import Role
@@ -131,7 +130,8 @@ def load_optimum_table(path: str | Path) -> dict[str, float]:
         if prefix is None:
             raise MissionError([Problem(name, "file", "PSPLIB table rows (parameter, instance, "
                                         "makespan) but the file name does not start with the "
-                                        "instance set (j30, j60, j120): rename it, e.g. j30opt.sm")])
+                                        "instance set (j30, j60, j120): rename it, e.g. "
+                                        "j30opt.sm")])
         table = {f"{prefix.group(1)}{m.group(1)}_{m.group(2)}": float(m.group(3))
                  for m in map(psplib_row.match, lines) if m}
     else:
@@ -156,7 +156,8 @@ def _two_columns(name: str, lines: list[str]) -> dict[str, float]:
         except ValueError:
             if not table and not problems:
                 continue  # a header line such as "instance makespan"
-            problems.append(Problem(name, f"line {n}", f"expected 'instance makespan', got {line!r}"))
+            problems.append(Problem(name, f"line {n}",
+                                    f"expected 'instance makespan', got {line!r}"))
             continue
         table[Path(toks[0]).stem if toks[0].endswith(".sm") else toks[0]] = value
     if problems:

@@ -120,7 +120,8 @@ def _resources(p: _Parser) -> tuple[str, ...]:
         p.problems.append(Problem(p.source, "file", "missing REQUESTS/DURATIONS header "
                                   "'jobnr. mode duration R 1 ...'"))
         return ()
-    names = tuple(a + b for a, b in re.findall(r"([RND])\s*(\d+)", p.lines[i].split("duration", 1)[1]))
+    columns = p.lines[i].split("duration", 1)[1]
+    names = tuple(a + b for a, b in re.findall(r"([RND])\s*(\d+)", columns))
     if any(not r.startswith("R") for r in names):
         p.fail(i, "only renewable resources (R) are supported; this instance has "
                   f"{', '.join(r for r in names if not r.startswith('R'))}")
@@ -148,7 +149,8 @@ def _precedence(p: _Parser, jobs: tuple[int, ...]) -> dict[int, tuple[int, ...]]
             continue
         job, modes, succs = row[0], row[1], tuple(row[3:])
         if modes != 1:
-            p.fail(n, f"job {job} has {modes} modes: only single-mode (.sm) instances are supported")
+            p.fail(n, f"job {job} has {modes} modes: only single-mode (.sm) instances are "
+                      "supported")
         bad = [s for s in succs if s not in jobs]
         if job not in jobs or bad:
             p.fail(n, f"job number out of 1..{len(jobs)}: {[job] if job not in jobs else bad}")

@@ -79,7 +79,8 @@ def _rect_problem(r: Rect) -> str:
 def _check_arena(c: Checker) -> None:
     a = c.m.arena
     if a.width <= 0 or a.height <= 0:
-        c.add("arena.size", f"expected a positive width and height, got [{a.width:g}, {a.height:g}]")
+        c.add("arena.size",
+              f"expected a positive width and height, got [{a.width:g}, {a.height:g}]")
         c.ctx.arena_ok = False
         return
     for i, z in enumerate(a.zones):

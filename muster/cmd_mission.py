@@ -40,7 +40,8 @@ def import_psplib(path: str, out: str | None, spread: bool, seed: int) -> str:
         try:
             Path(out).write_text(text, encoding="utf-8")
         except OSError as exc:
-            raise MissionError([Problem(out, "file", f"cannot write: {exc.strerror or exc}")]) from None
+            problem = Problem(out, "file", f"cannot write: {exc.strerror or exc}")
+            raise MissionError([problem]) from None
     return text
 
 
