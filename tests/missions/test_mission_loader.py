@@ -180,3 +180,12 @@ def test_mutated_documents_only_raise_mission_error(edits) -> None:
         loads_mission(text)
     except MissionError as exc:
         assert exc.problems and all(p.where and p.message for p in exc.problems)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(max_size=200) | st.sampled_from([BASE[:n] for n in range(0, len(BASE), 37)]))
+def test_any_text_yields_mission_or_mission_error(text: str) -> None:
+    try:
+        loads_mission(text)
+    except MissionError as exc:
+        assert exc.problems
