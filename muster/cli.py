@@ -24,6 +24,7 @@ def _register() -> None:
     cmd_mission.register(app)
     cmd_bench.register(app)
     from . import cmd_router; cmd_router.register(app)  # noqa: E702
+    from . import cmd_world; cmd_world.register(app)  # noqa: E702
 
 
 _register()

@@ -4,8 +4,9 @@ Static obstacles are the planner's job (`world.planner`); this handles what move
 robot feels every disc (other robots, boxes as their circumscribed discs) whose gap is below
 RANGE: a push away that grows as the gap closes, plus a tangential "vortex" term for obstacles
 ahead, turned to the side the robot is already heading, so two robots meeting head-on both
-swerve to their own right instead of stalling in a symmetric deadlock. The pairwise distance
-matrix is dense (robots x discs), then the rest is computed only on the few close pairs.
+swerve to their own right instead of stalling in a symmetric deadlock. The close pairs come from
+one dense pass over squared centre distances (robots x discs, a few vector operations); the
+rest is computed on those few pairs only.
 """
 
 from __future__ import annotations
@@ -17,30 +18,46 @@ K_AWAY = 0.8
 K_TANGENT = 1.2
 
 
-def steer(pos: np.ndarray, radius: np.ndarray, vel: np.ndarray, vmax: np.ndarray,
-          discs: np.ndarray, disc_radius: np.ndarray, ignore: np.ndarray) -> np.ndarray:
-    """Return velocity corrections (n, 2) for robots at `pos` wanting to move with `vel`.
+def reach2(radius: np.ndarray, disc_radius: np.ndarray) -> np.ndarray:
+    """(n, k) squared centre distances below which robot i feels disc j (computed once)."""
+    return (radius[:, None] + disc_radius[None, :] + RANGE) ** 2
 
-    discs (k, 2), disc_radius (k,): what to avoid. ignore (n, k) bool: pairs not to avoid (the
-    robot itself, its own box while pushing, its co-pushers, its carrier).
+
+def steer(pos: np.ndarray, radius: np.ndarray, vel: np.ndarray, vmax: np.ndarray,
+          moving: np.ndarray, discs: np.ndarray, disc_radius: np.ndarray, near2: np.ndarray,
+          skip_i: np.ndarray, skip_j: np.ndarray) -> np.ndarray:
+    """Velocity corrections (n, 2) for robots at `pos` wanting `vel` (rows of non-moving
+    robots stay 0).
+
+    moving (n,) bool; discs (k, 2) and disc_radius (k,): what to avoid, the first n of them
+    being the robots themselves (a robot never avoids itself); near2 = reach2(...);
+    (skip_i, skip_j): further pairs not to avoid (its own box while pushing, its co-pushers,
+    its carrier or passengers).
     """
+    n, k = len(pos), len(discs)
     out = np.zeros_like(pos)
-    if len(pos) == 0 or len(discs) == 0:
+    if n == 0 or k == 0:
         return out
-    d = pos[:, None, :] - discs[None, :, :]
-    dist = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
-    gap = dist - radius[:, None] - disc_radius[None, :]
-    close = (gap < RANGE) & ~ignore
+    dx = pos[:, 0:1] - discs[:, 0]
+    dy = pos[:, 1:2] - discs[:, 1]
+    d2 = dx * dx
+    d2 += dy * dy
+    diag = np.arange(n)
+    d2[diag, diag] = np.inf
+    if len(skip_i):
+        d2[skip_i, skip_j] = np.inf
+    close = d2 < near2
+    close &= moving[:, None]
     i, j = np.nonzero(close)
     if len(i) == 0:
         return out
-    dv = d[i, j]
-    dd = np.maximum(dist[i, j], 1e-9)[:, None]
-    away = dv / dd
-    w = np.clip((RANGE - gap[i, j]) / RANGE, 0.0, 1.0)
+    dv = np.stack((dx[i, j], dy[i, j]), axis=1)
+    dist = np.sqrt(d2[i, j])
+    gap = dist - radius[i] - disc_radius[j]
+    away = dv / np.maximum(dist, 1e-9)[:, None]
+    w = np.clip((RANGE - gap) / RANGE, 0.0, 1.0)
     v = vel[i]
-    vn = np.maximum(np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2), 1e-9)[:, None]
-    vhat = v / vn
+    vhat = v / np.maximum(np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2), 1e-9)[:, None]
     ahead = np.clip(-(away * vhat).sum(axis=1), 0.0, 1.0)  # 1 when the disc is straight ahead
     tang = np.stack((-away[:, 1], away[:, 0]), axis=1)
     side = np.where((tang * vhat).sum(axis=1) < 0.0, -1.0, 1.0)[:, None]

@@ -30,12 +30,12 @@ def update(bodies: Bodies, dt: float) -> None:
         rb.odo_pos = (x, y)
         rate = rb.type.battery
         cap = rate.capacity
+        use = rate.move * moved
         if rb.docked:
             charger = bodies.chargers[rb.docked]
-            gain = (charger.rate or rate.charge) * dt
-            rb.battery = min(cap, rb.battery + gain)
+            rb.battery = min(cap, max(0.0, rb.battery - use) + (charger.rate or rate.charge) * dt)
         else:
-            use = rate.move * moved + (rate.work if working(rb) else rate.idle) * dt
+            use += (rate.work if working(rb) else rate.idle) * dt
             rb.battery = max(0.0, rb.battery - use)
         rb.empty = rb.battery <= 0.0
 

@@ -52,9 +52,7 @@ class Controller:
             np.array([r.radius for r in self.robots]),
             np.array([math.hypot(*bx.half) for bx in self.boxes])))
         self.robot_radius = self.disc_radius[:n]
-        self._ignore = np.zeros((n, n + m), dtype=bool)
-        self._ignore[np.arange(n), np.arange(n)] = True
-        self._last_v: list[tuple[float, float]] = [(0.0, 0.0)] * n
+        self._near2 = avoidance.reach2(self.robot_radius, self.disc_radius)
 
     # ---------------------------------------------------------------- commands
 
@@ -112,10 +110,14 @@ class Controller:
 
     # ---------------------------------------------------------------- control tick
 
-    def tick(self, t: float, rpos: np.ndarray, bdata: np.ndarray) -> None:
-        """One control update. rpos: (n, 4) x, y, vx, vy per robot; bdata: (m, 5) x, y, vx, vy, angle per box."""
+    def tick(self, t: float, rpos: np.ndarray, bdata: np.ndarray) -> np.ndarray:
+        """One control update; returns the motor target velocity (n, 2) of every robot.
+
+        rpos: (n, 4) x, y, vx, vy per robot; bdata: (m, 5) x, y, vx, vy, angle per box.
+        """
         robots = self.robots
         pos = rpos[:, :2].tolist()
+        boxes = bdata.tolist()
         vel = [(0.0, 0.0)] * len(robots)
         moving: list[int] = []
         pushers = self._pushers()
@@ -124,14 +126,15 @@ class Controller:
             rb.last_pos = p
             if rb.carrier:
                 continue
-            if rb.mode == DOCK and rb.arrived is False and self._near_charger(rb, p):
-                rb.arrived, rb.path = True, []
-            if rb.mode == DOCK and rb.arrived:
-                rb.docked = rb.charger
+            if rb.mode == DOCK:
+                if not rb.arrived and self._near_charger(rb, p):
+                    rb.arrived, rb.path = True, []
+                if rb.arrived:
+                    rb.docked = rb.charger
             if rb.stopped or rb.mode == IDLE or rb.arrived:
                 continue
             if rb.mode == PUSH:
-                v = self._push(rb, p, bdata, pushers[rb.box], t)
+                v = self._push(rb, p, boxes, pushers[rb.box], t)
             else:
                 v = self._follow(rb, p, t)
             vel[i] = v
@@ -139,7 +142,8 @@ class Controller:
                 moving.append(i)
         if moving:
             self._avoid(moving, rpos, bdata, vel, pushers)
-        self._apply(vel, rpos)
+        self._headings(rpos)
+        return np.array(vel, dtype=np.float64).reshape(-1, 2)
 
     def _near_charger(self, rb: RobotBody, p: Point) -> bool:
         c = self.b.chargers[rb.charger].pos
@@ -190,11 +194,10 @@ class Controller:
         rb.path.insert(0, (p[0] - (ty - p[1]) / d * off, p[1] + (tx - p[0]) / d * off))
         return False
 
-    def _push(self, rb: RobotBody, p: Point, bdata: np.ndarray, group: list[RobotBody],
+    def _push(self, rb: RobotBody, p: Point, boxes: list[list[float]], group: list[RobotBody],
               t: float) -> tuple[float, float]:
         bx = self.b.boxes[rb.box]
-        row_ = bdata[self.box_index[rb.box]]
-        bpx, bpy, ang = float(row_[0]), float(row_[1]), float(row_[4])
+        bpx, bpy, _, _, ang = boxes[self.box_index[rb.box]]
         gx, gy = rb.goal
         ux, uy = gx - bpx, gy - bpy
         dist = math.hypot(ux, uy)
@@ -231,7 +234,7 @@ class Controller:
             else:
                 return self._approach(rb, p, (bpx, bpy), (ux, uy), (nx, ny), h, w, lat, along,
                                       (ax, ay), t)
-        gap = bx.shape.point_query(p).distance - r
+        gap = box_gap(p, (bpx, bpy), ca, sa, bx.half) - r
         rb.pushing = gap <= CONTACT_TOL + row * spacing
         s = vmax * PUSH_SPEED * min(1.0, max(0.25, dist / 0.6))
         c = max(-0.5, min(0.5, 2.0 * (lateral - lat))) * vmax
@@ -268,40 +271,52 @@ class Controller:
 
     def _avoid(self, moving: list[int], rpos: np.ndarray, bdata: np.ndarray,
                vel: list[tuple[float, float]], pushers: dict[str, list[RobotBody]]) -> None:
-        idx = np.array(moving)
-        ign = self._ignore[idx].copy()
         n = len(self.robots)
-        for k, i in enumerate(moving):
+        si: list[int] = []
+        sj: list[int] = []
+        for i in moving:
             rb = self.robots[i]
             if rb.mode == PUSH:
-                # Its own box is not an obstacle: _approach already routes around it.
-                ign[k, n + self.box_index[rb.box]] = True
-                for other in pushers[rb.box]:
-                    ign[k, self.robot_index[other.id]] = True
+                # Its own box is not an obstacle (_approach routes around it), nor are the
+                # robots pushing with it.
+                si.append(i)
+                sj.append(n + self.box_index[rb.box])
+                for o in pushers[rb.box]:
+                    si.append(i)
+                    sj.append(self.robot_index[o.id])
             for pid in rb.passengers:
-                ign[k, self.robot_index[pid]] = True
-        for j, rb in enumerate(self.robots):
-            if rb.carrier:
-                ign[:, j] = True
+                si.append(i)
+                sj.append(self.robot_index[pid])
+        for rb in self.robots:
+            if rb.carrier:  # a rider is on its carrier, not in anybody's way
+                si.extend(moving)
+                sj.extend([self.robot_index[rb.id]] * len(moving))
+        mask = np.zeros(n, dtype=bool)
+        mask[moving] = True
         discs = np.concatenate((rpos[:, :2], bdata[:, :2])) if len(bdata) else rpos[:, :2]
-        v = np.array([vel[i] for i in moving])
-        vmax = np.array([self.robots[i].speed for i in moving])
-        dv = avoidance.steer(rpos[idx, :2], self.robot_radius[idx], v, vmax, discs,
-                             self.disc_radius, ign)
-        out = v + dv
+        v = np.array(vel, dtype=np.float64).reshape(-1, 2)
+        vmax = np.array([rb.speed for rb in self.robots])
+        out = v + avoidance.steer(rpos[:, :2], self.robot_radius, v, vmax, mask, discs,
+                                  self.disc_radius, self._near2, np.array(si, dtype=np.intp),
+                                  np.array(sj, dtype=np.intp))
         sp = np.sqrt((out ** 2).sum(axis=1))
-        scale = np.where(sp > vmax, vmax / np.maximum(sp, 1e-9), 1.0)
-        out *= scale[:, None]
-        for k, i in enumerate(moving):
-            vel[i] = (float(out[k, 0]), float(out[k, 1]))
+        out *= np.where(sp > vmax, vmax / np.maximum(sp, 1e-9), 1.0)[:, None]
+        rows = out.tolist()
+        for i in moving:
+            vel[i] = (rows[i][0], rows[i][1])
 
-    def _apply(self, vel: list[tuple[float, float]], rpos: np.ndarray) -> None:
-        last = self._last_v
-        for i, rb in enumerate(self.robots):
-            v = vel[i]
-            if v != last[i]:
-                rb.ctrl.velocity = v
-                last[i] = v
-            vx, vy = float(rpos[i, 2]), float(rpos[i, 3])
-            if vx * vx + vy * vy > 0.0025:
-                rb.heading = math.atan2(vy, vx)
+    def _headings(self, rpos: np.ndarray) -> None:
+        """Heading follows the velocity of a robot that moves (its body does not rotate)."""
+        vx, vy = rpos[:, 2], rpos[:, 3]
+        moving = np.nonzero(vx * vx + vy * vy > 0.0025)[0]
+        if len(moving):
+            heads = np.arctan2(vy[moving], vx[moving]).tolist()
+            for i, h in zip(moving.tolist(), heads):
+                self.robots[i].heading = h
+
+
+def box_gap(p: Point, centre: Point, ca: float, sa: float, half: Point) -> float:
+    """Distance from point p to a box (centre, rotation cos/sin, half extents); 0 inside."""
+    dx, dy = p[0] - centre[0], p[1] - centre[1]
+    lx, ly = abs(dx * ca + dy * sa) - half[0], abs(-dx * sa + dy * ca) - half[1]
+    return math.hypot(max(lx, 0.0), max(ly, 0.0))

@@ -24,11 +24,11 @@ from . import battery, faults
 from .bodies import RobotBody
 from .controller import Controller
 from .geometry import wrap_angle
-from .space import DT, Reader, build
+from .space import DT, BodyTable, build
 from .tasks import TaskBook
 
-CONTROL_EVERY = 4  # 30 Hz control at 120 Hz physics
-TASK_EVERY = 12  # 10 Hz task physics
+CONTROL_EVERY = 6  # 20 Hz control at 120 Hz physics
+TASK_EVERY = 12  # 10 Hz task physics and batteries (a multiple of CONTROL_EVERY)
 
 
 class WorldSim:
@@ -55,11 +55,12 @@ class WorldSim:
         self.last_refusal: dict[str, str] = {}  # robot -> why its last command was refused
         b = self.bodies
         self._robots: list[RobotBody] = list(b.robots.values())
-        self._reader = Reader(b.space, [r.body for r in self._robots]
-                              + [x.body for x in b.boxes.values()]
-                              + [x.body for x in b.items.values()])
+        self._table = BodyTable(b.space, [r.body for r in self._robots]
+                                + [x.body for x in b.boxes.values()]
+                                + [x.body for x in b.items.values()],
+                                [r.ctrl for r in self._robots])
         self._n, self._m = len(b.robots), len(b.boxes)
-        self._data = self._reader.read()
+        self._data = self._table.read()
 
     @property
     def time(self) -> float:
@@ -98,10 +99,13 @@ class WorldSim:
             k = self.steps
             if k % CONTROL_EVERY == 0:
                 self._control()
-            if k % TASK_EVERY == 0 and k > 0:
-                self.tasks.update(self.time, TASK_EVERY * DT)
             space.step(DT)
-            self.steps = k + 1
+            self.steps = k = k + 1
+            if k % TASK_EVERY == 0:
+                # Batteries and task physics at the end of each task period: both only need
+                # positions (from the last control read) and change slowly.
+                battery.update(self.bodies, TASK_EVERY * DT)
+                self.tasks.update(self.time, TASK_EVERY * DT, self._data)
 
     def advance(self, seconds: float) -> None:
         """Step until `seconds` more sim time have passed (rounded to whole steps)."""
@@ -117,10 +121,9 @@ class WorldSim:
         return predicate(self)
 
     def _control(self) -> None:
-        d = self._data = self._reader.read()
+        d = self._data = self._table.read()
         n, m = self._n, self._m
-        self.controller.tick(self.time, d[:n, :4], d[n:n + m])
-        battery.update(self.bodies, CONTROL_EVERY * DT)
+        self._table.drive(self.controller.tick(self.time, d[:n, :4], d[n:n + m]))
 
     # ------------------------------------------------------------------ outputs
 
@@ -129,7 +132,7 @@ class WorldSim:
         return self.tasks.drain()
 
     def state(self) -> WorldState:
-        d = self._reader.read().tolist()
+        d = self._table.read().tolist()
         n, m = self._n, self._m
         robots = tuple(RobotState(
             id=rb.id, x=row[0], y=row[1], theta=wrap_angle(rb.heading), battery=rb.battery,
@@ -147,7 +150,7 @@ class WorldSim:
 
     def positions(self) -> np.ndarray:
         """(n_robots, 2) current robot positions (for tracks and tests)."""
-        return self._reader.read()[:self._n, :2].copy()
+        return self._table.read()[:self._n, :2].copy()
 
     def apply_all(self, cmds: Iterable[Command]) -> None:
         for c in cmds:

@@ -135,33 +135,54 @@ def _item(space: pymunk.Space, item_id: str, pos, mass: float, radius: float) ->
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.ANGLE | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
 _LAYOUT = pb.get_body_layout(_FIELDS)
 _STRIDE = _LAYOUT.float_stride
-_COLS = (_LAYOUT[pb.BodyFields.POSITION][0], _LAYOUT[pb.BodyFields.POSITION][0] + 1,
-         _LAYOUT[pb.BodyFields.VELOCITY][0], _LAYOUT[pb.BodyFields.VELOCITY][0] + 1,
-         _LAYOUT[pb.BodyFields.ANGLE][0])
+_POS = _LAYOUT[pb.BodyFields.POSITION][0]
+_VEL = _LAYOUT[pb.BodyFields.VELOCITY][0]
+_ANG = _LAYOUT[pb.BodyFields.ANGLE][0]
+_COLS = np.array([_POS, _POS + 1, _VEL, _VEL + 1, _ANG])
+_VEL_ONLY = pb.BodyFields.VELOCITY
+assert pb.get_body_layout(_VEL_ONLY).float_stride == 2
 
 
-class Reader:
-    """Reads x, y, vx, vy, angle of chosen bodies in one C call (pymunk.batch).
+class BodyTable:
+    """All dynamic and kinematic bodies read, and motor targets written, in one C call each.
 
-    `read()` returns an (n, 5) float array in the order of the bodies given. The space's own
-    iteration order can change (sleeping, additions), so rows are matched by body id; the match
-    is cached while the id sequence stays the same.
+    `read()` returns an (n, 5) array of x, y, vx, vy, angle for the `tracked` bodies, in the
+    order given. `drive(v)` sets the velocity of the `driven` (kinematic control) bodies by
+    writing the velocity of every body back (pymunk.batch sets all bodies in the space's own
+    order): the others get the values just read, so nothing else changes as long as no step
+    runs between the read and the write. Rows are matched by body id; the match is cached while
+    the space's body order stays the same.
     """
 
-    def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body]):
+    def __init__(self, space: pymunk.Space, tracked: list[pymunk.Body],
+                 driven: list[pymunk.Body]):
         self.space = space
-        self.ids = np.array([b.id for b in bodies], dtype=np.uintp)
+        self.tracked = np.array([b.id for b in tracked], dtype=np.uintp)
+        self.driven = np.array([b.id for b in driven], dtype=np.uintp)
+        self._drive_rows = np.zeros(0, dtype=np.intp)
         self.buf = pb.Buffer()
+        self.out = pb.Buffer()
         self._seen: np.ndarray | None = None
-        self._rows: np.ndarray | None = None
+        self._rows = np.zeros(0, dtype=np.intp)
+        self._raw = np.zeros((0, _STRIDE))
+        self._ids = np.zeros(0, dtype=np.uintp)
 
     def read(self) -> np.ndarray:
         self.buf.clear()
         pb.get_space_bodies(self.space, _FIELDS, self.buf)
         ids = np.frombuffer(self.buf.int_buf(), dtype=np.uintp)
-        data = np.frombuffer(self.buf.float_buf(), dtype=np.float64).reshape(-1, _STRIDE)
+        self._raw = np.frombuffer(self.buf.float_buf(), dtype=np.float64).reshape(-1, _STRIDE)
         if self._seen is None or not np.array_equal(ids, self._seen):
-            order = np.argsort(ids, kind="stable")
-            self._rows = order[np.searchsorted(ids[order], self.ids)]
             self._seen = ids.copy()
-        return data[self._rows][:, _COLS]
+            order = np.argsort(ids, kind="stable")
+            self._rows = order[np.searchsorted(ids[order], self.tracked)]
+            self._drive_rows = order[np.searchsorted(ids[order], self.driven)]
+        return self._raw[self._rows][:, _COLS]
+
+    def drive(self, v: np.ndarray) -> None:
+        """Set velocity `v` (k, 2) on the `driven` bodies, right after a `read()`."""
+        vel = self._raw[:, _VEL:_VEL + 2].copy()
+        vel[self._drive_rows] = v
+        self._vel = np.ascontiguousarray(vel).ravel()  # keep the storage alive while exported
+        self.out.set_float_buf(self._vel)
+        pb.set_space_bodies(self.space, _VEL_ONLY, self.out)

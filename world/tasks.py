@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from missions.model import Mission
 from protocol.messages import TaskBelief, TaskEvent
 
@@ -57,21 +59,40 @@ class TaskBook:
                          for t in mission.tasks}
         self.entries = {t.id: _Entry() for t in mission.tasks}
         self.events: list[TaskEvent] = []
+        # Push and carry tasks watch one object: its row in the sim's body table (robots, boxes,
+        # items) and its target zone, so a pending task nobody works on costs one vector test.
+        row = {bid: len(bodies.robots) + k for k, bid in enumerate(bodies.boxes)}
+        row.update({iid: len(bodies.robots) + len(bodies.boxes) + k
+                    for k, iid in enumerate(bodies.items)})
+        watched = [t for t in mission.tasks if t.type in ("push", "carry")]
+        self._watch_ids = [t.id for t in watched]
+        self._watch_rows = np.array([row[t.object] for t in watched], dtype=np.intp)
+        self._watch_zone = np.array([[*_rect(mission, t.target)] for t in watched]).reshape(-1, 4)
+        self._carried_by: dict[str, list[str]] = {}  # item id -> carry tasks of it
+        for t in watched:
+            if t.type == "carry":
+                self._carried_by.setdefault(t.object, []).append(t.id)
 
     def achieved(self, task_id: str) -> bool:
         return self.entries[task_id].state == "achieved"
 
-    def update(self, t: float, dt: float) -> None:
-        """Read every open task's physics (dt sim seconds since the last update)."""
+    def update(self, t: float, dt: float, data: np.ndarray) -> None:
+        """Read every open task's physics (dt sim seconds since the last update).
+
+        data: the sim's body table (x, y, ... per robot, box, item) from its last read.
+        """
         workers: dict[str, list[RobotBody]] = {}
         for rb in self.bodies.robots.values():
             if rb.task in self.entries:
                 workers.setdefault(rb.task, []).append(rb)
+        stirred = self._stirred(data)
         for task in self.mission.tasks:
             e = self.entries[task.id]
             if e.state == "achieved":
                 continue
             ws = workers.get(task.id, [])
+            if e.state == "pending" and not ws and task.id not in stirred:
+                continue  # nobody on it and its object untouched: nothing can have changed
             r = self.trackers[task.id].read(t, dt, ws)
             self._advance(task.id, e, r, tuple(rb.id for rb in ws), t)
 
@@ -118,6 +139,20 @@ class TaskBook:
             remaining=0.0 if done else max(0.0, r.remaining), robots=robots,
             reqno=e.reqno, detail=r.detail if state in ("blocked", "interrupted") else ""))
 
+    def _stirred(self, data: np.ndarray) -> set[str]:
+        """Watched tasks whose object lies in its zone or is held (may change without workers)."""
+        if not self._watch_ids:
+            return set()
+        xy = data[self._watch_rows, :2]
+        z = self._watch_zone
+        inside = ((z[:, 0] <= xy[:, 0]) & (xy[:, 0] <= z[:, 2])
+                  & (z[:, 1] <= xy[:, 1]) & (xy[:, 1] <= z[:, 3]))
+        out = {self._watch_ids[k] for k in np.nonzero(inside)[0].tolist()}
+        for iid, tids in self._carried_by.items():
+            if self.bodies.items[iid].held_by:
+                out.update(tids)
+        return out
+
     def drain(self) -> list[TaskEvent]:
         out, self.events = self.events, []
         return out
@@ -127,3 +162,8 @@ class TaskBook:
         return tuple(TaskBelief(task=tid, state=e.last_event or "pending", start=e.start,
                                 end=e.end, reqno=e.reqno)
                      for tid, e in self.entries.items())
+
+
+def _rect(mission: Mission, zone_id: str) -> tuple[float, float, float, float]:
+    r = mission.arena.zone(zone_id).rect
+    return (r.xmin, r.ymin, r.xmax, r.ymax)

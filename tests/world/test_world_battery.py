@@ -69,7 +69,7 @@ def test_dock_drives_to_the_charger_and_charges_at_its_rate():
     sim.apply(Command(robot="r1", kind="dock", target="c1"))
     assert sim.run_until(lambda s: s.bodies.robots["r1"].docked == "c1", 20.0)
     low = robot(sim, "r1").battery
-    assert low < 45.0
+    assert low < 46.0  # 5.6 m driven, then at most one battery period of charging
     sim.advance(1.0)
     assert math.isclose(robot(sim, "r1").battery, min(50.0, low + 10.0), abs_tol=0.5)
     sim.apply(Command(robot="r1", kind="undock"))
