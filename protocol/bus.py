@@ -10,10 +10,11 @@ its core. Queryable handlers are the exception: they run on the transport's thre
 be answered even while the loop is busy), so they must only read immutable data, e.g. a snapshot
 the loop replaces atomically.
 
-Receive rule (both buses run `protocol.inbound`): a sample is accepted only if its key is a v1 key
-of this mission, its bytes decode, and it sits on exactly the key its sender and body determine
-(`keys.for_body(envelope.sender, body) == key`; for `mission` any sender may answer). Everything
-else is dropped and counted in `stats.rejected` by reason (`protocol.inbound.REASONS`).
+Receive rule (docs/protocol.md §13; both buses run `protocol.inbound`): a sample is accepted only
+if its bytes decode, its key is a v1 key of this mission, its sender is the key's publisher and it
+sits on exactly the key its sender and body determine (`keys.for_body(sender, body) == key`; for
+`mission` any sender may answer). Everything else is dropped and counted in `stats.rejected` by
+reason (`protocol.inbound.REASONS`), and logged once per (reason, publisher).
 A node receives its own publications when it subscribes to their key, as on Zenoh.
 `stats.received` counts accepted samples per subscription delivery (and per valid get reply).
 Exceptions raised by handlers propagate out of `poll()`: they are our bugs, not the peer's.
@@ -107,7 +108,11 @@ class Bus(abc.ABC):
 
     @abc.abstractmethod
     def get(self, keyexpr: str, *, params: str = "", timeout: float = 1.0) -> list[Envelope]:
-        """Query the queryables matching `keyexpr`; returns the valid replies (maybe none)."""
+        """Query the queryables matching `keyexpr`; returns the valid replies (maybe none).
+
+        A queryable's reply bodies are sent on `keys.for_body(replier, body)` and validated like
+        published messages; a reply whose key does not match `keyexpr` is dropped by the replier.
+        """
 
     @abc.abstractmethod
     def alive_nodes(self) -> set[str]:

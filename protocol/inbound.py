@@ -45,48 +45,27 @@ class Inbound:
         self._warned: set[tuple[str, str]] = set()
 
     def accept(self, key: str, data: bytes) -> Envelope | None:
-        """Decode and check one sample; returns the envelope, or None (counted) when rejected."""
-        parsed = self._parse(key)
-        if isinstance(parsed, str):
-            return self._reject(parsed, key, key)
+        """Decode and check one sample; returns the envelope, or None (counted) when rejected.
+
+        The order is docs/protocol.md §13: the codec's checks first, then the key's."""
         try:
             env: Envelope | ProtocolError = decode(data)
         except ProtocolError as exc:
             env = exc
-        return self._check(key, parsed, env)
+        return self.accept_decoded(key, env)
 
     def accept_decoded(self, key: str, decoded: Envelope | ProtocolError) -> Envelope | None:
         """Like `accept`, for bytes someone already decoded (the memory bus decodes a packet
         once for all receivers; `decode` is a pure function, so the verdict is the same)."""
+        if isinstance(decoded, ForeignVersion):
+            return self._foreign(decoded)
+        if isinstance(decoded, ProtocolError):
+            reason = decoded.code if decoded.code in DECODE_REASONS else errors.BAD_ENVELOPE
+            return self._reject(reason, key.rsplit("/", 1)[-1], f"{key}: {decoded}")
+        env = decoded
         parsed = self._parse(key)
         if isinstance(parsed, str):
-            return self._reject(parsed, key, key)
-        return self._check(key, parsed, decoded)
-
-    def _parse(self, key: str) -> ParsedKey | str:
-        found = self._parsed.get(key)
-        if found is None:
-            try:
-                parsed = parse_key(key)
-                found = parsed if parsed.mission == self.keys.mission else MISSION
-            except KeyError_:
-                found = BAD_KEY
-            if len(self._parsed) >= _PARSE_CACHE_MAX:
-                self._parsed.clear()
-            self._parsed[key] = found
-        return found
-
-    def _check(self, key: str, parsed: ParsedKey, env: Envelope | ProtocolError) -> Envelope | None:
-        if isinstance(env, ForeignVersion):
-            if env.sender not in self.stats.foreign_versions:
-                self.stats.foreign_versions.add(env.sender)
-                log.warning("%s: ignoring messages of another protocol major version from %r "
-                            "(%s); logged once per sender", self.node, env.sender, env)
-            self.stats.rejected[FOREIGN_VERSION] += 1
-            return None
-        if isinstance(env, ProtocolError):
-            reason = env.code if env.code in DECODE_REASONS else errors.BAD_ENVELOPE
-            return self._reject(reason, parsed.publisher, f"{key}: {env}")
+            return self._reject(parsed, env.sender, key)
         publisher = parsed.publisher
         # `mission` has no publisher id: the launcher, the monitor or any agent may answer it.
         if parsed.family != "mission" and env.sender != publisher:
@@ -101,6 +80,27 @@ class Inbound:
                                 f"{key}: a {env.type} from {env.sender!r} belongs on {expected}")
         self.stats.received[env.type] += 1
         return env
+
+    def _parse(self, key: str) -> ParsedKey | str:
+        found = self._parsed.get(key)
+        if found is None:
+            try:
+                parsed = parse_key(key)
+                found = parsed if parsed.mission == self.keys.mission else MISSION
+            except KeyError_:
+                found = BAD_KEY
+            if len(self._parsed) >= _PARSE_CACHE_MAX:
+                self._parsed.clear()
+            self._parsed[key] = found
+        return found
+
+    def _foreign(self, exc: ForeignVersion) -> None:
+        if exc.sender not in self.stats.foreign_versions:
+            self.stats.foreign_versions.add(exc.sender)
+            log.warning("%s: ignoring messages of another protocol major version from %r "
+                        "(%s); logged once per sender", self.node, exc.sender, exc)
+        self.stats.rejected[FOREIGN_VERSION] += 1
+        return None
 
     def _reject(self, reason: str, who: str, detail: str) -> None:
         self.stats.rejected[reason] += 1

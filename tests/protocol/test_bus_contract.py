@@ -14,6 +14,7 @@ import pytest
 
 from protocol import messages as m
 from protocol.bus import BusClosed
+from protocol.codec import encode, make_envelope
 from protocol.inbound import BAD_KEY, DECODE_REASONS, FOREIGN_VERSION, KEY_MISMATCH, MISSION, \
     SENDER_MISMATCH
 from protocol.qos import qos_for
@@ -103,8 +104,9 @@ def test_malformed_bytes_and_foreign_keys_are_rejected_and_counted(harness):
     harness.raw_put(mon.keys.status("r1"), b"\xc1 not msgpack")
     harness.raw_put(mon.keys.status("r2"), b"")
     harness.raw_put(mon.keys.status("r3"), b"\x93\x01\x02\x03")  # msgpack, not an envelope
-    harness.raw_put(f"muster/v1/{M}/nosuchfamily/r1", b"x")
-    harness.raw_put("muster/v1/another/status/r1", b"x")
+    valid = encode(make_envelope("r1", 1, EXAMPLES["status"][1]))  # good bytes, wrong keys
+    harness.raw_put(f"muster/v1/{M}/nosuchfamily/r1", valid)
+    harness.raw_put("muster/v1/another/status/r1", valid)
     assert harness.deliver(mon, lambda: sum(mon.stats.rejected.values()) == 5)
     decode_errors = {r: n for r, n in mon.stats.rejected.items() if r in DECODE_REASONS}
     assert sum(decode_errors.values()) == 3, mon.stats.rejected
