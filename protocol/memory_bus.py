@@ -1,9 +1,9 @@
 """The in-memory bus: many nodes in one process, on a simulated clock (`muster sim`, tests).
 
-`MemoryNetwork` plays the router. It owns the random generator (one seed reproduces a run) and
-the clock; nothing here reads wall time. A publish is encoded with the real codec, and every
-receiver runs the same acceptance code as on Zenoh (`protocol.inbound`); the bytes are decoded
-once per packet and the verdict shared, which is equivalent because decoding is a pure function.
+A publish is encoded with the real codec, and every receiver runs the same acceptance code as on
+Zenoh (`protocol.inbound`); the bytes are decoded once per packet and the verdict shared, which is
+equivalent because decoding is a pure function. The network model (latency, loss, duplication,
+reordering, liveliness) is described in `protocol.memory_network`.
 
 Time is driven by the caller:
 
@@ -14,24 +14,13 @@ Time is driven by the caller:
         net.deliver_due(t)          # arrivals move into the receivers' inboxes
         for bus in (a, b):
             bus.poll()              # handlers run here
-
-Delivery model, per receiver (each link is independent): lost with probability `loss`; else
-scheduled at now + latency (a constant, or uniform in (lo, hi)); with probability `reorder` an
-extra uniform delay in [0, reorder_window) lets later messages overtake it; with probability
-`duplicate` a second copy is scheduled with its own latency. Equal delivery times keep publish
-order. Liveliness changes are never lost and arrive after the minimum latency, behind whatever
-the dead node sent before (as over one TCP link through a router). Queries are answered
-synchronously, without latency or loss.
 """
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import logging
-import random
-from collections import Counter, deque
-from dataclasses import dataclass
+from collections import deque
 
 from .bus import (Bus, BusClosed, BusStats, LivelinessHandler, MessageHandler, QueryHandler,
                   Subscription)
@@ -40,183 +29,14 @@ from .errors import ProtocolError
 from .inbound import Inbound, KeyCache
 from .keyexpr import check_keyexpr, intersects
 from .keys import KeySpace, check_id
+from .memory_network import LATEST as _LATEST, LIVE as _LIVE, MSG as _MSG
+from .memory_network import MemoryNetwork, NetworkStats, _Packet
 from .messages import Body, Envelope
 from .qos import QoS, qos_for
 
+__all__ = ["MemoryBus", "MemoryNetwork", "NetworkStats"]
+
 log = logging.getLogger("muster.bus")
-
-_MSG, _LATEST, _LIVE = 0, 1, 2  # inbox item kinds
-
-
-class _Packet:
-    """One published sample: key, bytes, and the decode verdict once a receiver computed it."""
-
-    __slots__ = ("key", "data", "decoded")
-
-    def __init__(self, key: str, data: bytes) -> None:
-        self.key = key
-        self.data = data
-        self.decoded: Envelope | ProtocolError | None = None
-
-
-@dataclass
-class NetworkStats:
-    """What the network did to the traffic (per receiver copy)."""
-
-    sent: int = 0  # publishes that reached the network
-    scheduled: int = 0  # receiver copies put in flight (duplicates included)
-    delivered: int = 0  # copies handed to a live receiver's inbox
-    lost: int = 0
-    duplicated: int = 0
-    reordered: int = 0
-
-
-class MemoryNetwork:
-    """A simulated network joining `MemoryBus`es; see the module docstring for the model."""
-
-    def __init__(self, seed: int = 0, latency: float | tuple[float, float] = 0.0,
-                 loss: float = 0.0, duplicate: float = 0.0, reorder: float = 0.0,
-                 reorder_window: float = 0.05) -> None:
-        lo, hi = latency if isinstance(latency, tuple) else (latency, latency)
-        if not 0.0 <= lo <= hi:
-            raise ValueError(f"latency must be >= 0 and lo <= hi, got {latency!r}")
-        for name, p in (("loss", loss), ("duplicate", duplicate), ("reorder", reorder)):
-            if not 0.0 <= p <= 1.0:
-                raise ValueError(f"{name} must be a probability in [0, 1], got {p!r}")
-        if reorder_window < 0:
-            raise ValueError(f"reorder_window must be >= 0, got {reorder_window!r}")
-        self.rng = random.Random(seed)
-        self.stats = NetworkStats()
-        self._lo, self._hi = float(lo), float(hi)
-        self._loss, self._duplicate, self._reorder = loss, duplicate, reorder
-        self._reorder_window = reorder_window
-        self._now = 0.0
-        self._heap: list[tuple[float, int, MemoryBus, object]] = []
-        self._counter = itertools.count()
-        self._buses: list[MemoryBus] = []  # live buses, creation order (keeps runs deterministic)
-        self._routes: dict[str, tuple[MemoryBus, ...]] = {}
-        self._tokens: Counter[tuple[str, str]] = Counter()  # (mission, node) -> live tokens
-
-    # -- clock ---------------------------------------------------------------------------------
-
-    @property
-    def now(self) -> float:
-        return self._now
-
-    @now.setter
-    def now(self, t: float) -> None:
-        self.advance_to(t)
-
-    def advance_to(self, t: float) -> None:
-        """Move the clock to `t` (never backwards). Deliveries are moved by `deliver_due`."""
-        if t < self._now:
-            raise ValueError(f"time cannot go back: now={self._now}, asked {t}")
-        self._now = t
-
-    def next_delivery_time(self) -> float | None:
-        """Time of the earliest pending delivery, or None when nothing is in flight."""
-        return self._heap[0][0] if self._heap else None
-
-    def deliver_due(self, t: float | None = None) -> int:
-        """Advance to `t` (default: now) and move every delivery due by then into its receiver's
-        inbox; handlers run at the receiver's next `poll()`. Returns the number moved."""
-        if t is None:
-            t = self._now
-        elif t > self._now:
-            self._now = t
-        heap, moved = self._heap, 0
-        while heap and heap[0][0] <= t:
-            _, _, bus, item = heapq.heappop(heap)
-            moved += bus._arrive(item)
-        return moved
-
-    def flush(self) -> int:
-        """Deliver everything in flight whatever its time (for tests without a clock); the clock
-        does not move. Returns the number moved."""
-        heap, moved = self._heap, 0
-        while heap:
-            _, _, bus, item = heapq.heappop(heap)
-            moved += bus._arrive(item)
-        return moved
-
-    # -- nodes ---------------------------------------------------------------------------------
-
-    def bus(self, node: str, mission: str) -> "MemoryBus":
-        """A new bus for `node` in `mission` (a node killed earlier may come back this way)."""
-        bus = MemoryBus(self, node, mission)
-        self._buses.append(bus)
-        self._routes.clear()
-        return bus
-
-    def kill(self, node: str) -> int:
-        """Simulate SIGKILL of every live bus of `node`: its token is lost, it publishes into the
-        void and receives nothing. Returns the number of buses killed."""
-        victims = [b for b in self._buses if b.node == node]
-        for bus in victims:
-            bus._die()
-        return len(victims)
-
-    def alive_nodes(self, mission: str) -> set[str]:
-        return {node for (m, node), n in self._tokens.items() if m == mission and n > 0}
-
-    def inject(self, key: str, data: bytes) -> None:
-        """Put raw bytes on `key` as an unknown publisher would (tests, fuzzing)."""
-        self.stats.sent += 1
-        packet = _Packet(key, data)
-        for bus in self._route(key):
-            self._schedule(bus, packet)
-
-    # -- internals used by MemoryBus -----------------------------------------------------------
-
-    def _route(self, key: str) -> tuple["MemoryBus", ...]:
-        route = self._routes.get(key)
-        if route is None:
-            route = tuple(b for b in self._buses if b._matching(key))
-            self._routes[key] = route
-        return route
-
-    def _send(self, packet: _Packet) -> None:
-        self.stats.sent += 1
-        for bus in self._route(packet.key):
-            self._schedule(bus, packet)
-
-    def _latency(self) -> float:
-        return self._lo if self._lo == self._hi else self.rng.uniform(self._lo, self._hi)
-
-    def _schedule(self, bus: "MemoryBus", packet: _Packet) -> None:
-        rng, stats = self.rng, self.stats
-        if self._loss and rng.random() < self._loss:
-            stats.lost += 1
-            return
-        t = self._now + self._latency()
-        if self._reorder and rng.random() < self._reorder:
-            t += rng.random() * self._reorder_window
-            stats.reordered += 1
-        heapq.heappush(self._heap, (t, next(self._counter), bus, packet))
-        stats.scheduled += 1
-        if self._duplicate and rng.random() < self._duplicate:
-            heapq.heappush(self._heap,
-                           (self._now + self._latency(), next(self._counter), bus, packet))
-            stats.duplicated += 1
-            stats.scheduled += 1
-
-    def _token_change(self, mission: str, node: str, alive: bool) -> None:
-        k = (mission, node)
-        self._tokens[k] += 1 if alive else -1
-        if self._tokens[k] != (1 if alive else 0):
-            return  # another bus of that node still holds (or already held) the token
-        if not alive:
-            del self._tokens[k]
-        t = self._now + self._lo
-        for bus in self._buses:
-            if bus.keys.mission == mission:
-                for w in bus._watchers:
-                    heapq.heappush(self._heap, (t, next(self._counter), bus, (_LIVE, w, node, alive)))
-
-    def _forget(self, bus: "MemoryBus") -> None:
-        if bus in self._buses:
-            self._buses.remove(bus)
-        self._routes.clear()
 
 
 class _MemSubscription(Subscription):

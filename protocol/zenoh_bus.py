@@ -9,7 +9,8 @@ subscriptions keep the newest sample per key, so a reader that falls behind on t
 holds zenoh's receive path (ZENOH.md §4.4). Queryable handlers run on zenoh's thread, as the Bus
 contract says, and every query is finalised (`drop()`) so getters never wait for a timeout.
 
-Use it as a context manager, or call `close()` in a `finally`.
+The callbacks themselves live in `protocol.zenoh_callbacks`. Use the bus as a context manager,
+or call `close()` in a `finally`.
 """
 
 from __future__ import annotations
@@ -28,111 +29,19 @@ from .bus import (Bus, BusClosed, BusError, BusStats, LivelinessHandler, Message
                   QueryHandler, Subscription)
 from .codec import encode, make_envelope
 from .inbound import Inbound, KeyCache
-from .keyexpr import check_keyexpr, intersects
+from .keyexpr import check_keyexpr
 from .keys import KeySpace, check_id
 from .messages import Body, Envelope
 from .qos import QoS, qos_for
+from .zenoh_callbacks import (ENCODING, LATEST, LIVE, MSG, WAKE, ZenohQueryable,
+                              ZenohSubscription, ZenohWatcher)
 from .zenoh_config import client_config, init_logging
 
 log = logging.getLogger("muster.bus")
 
 _CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
 _PRIORITY = {"data": zenoh.Priority.DATA, "data_low": zenoh.Priority.DATA_LOW}
-_ENCODING = zenoh.Encoding("application/msgpack")
 _MAX_PUBLISHERS = 4096  # publishers are cached per key; beyond this the oldest is undeclared
-_MSG, _LATEST, _LIVE, _WAKE = 0, 1, 2, 3  # queue item kinds
-
-
-class _ZenohSubscription(Subscription):
-    def __init__(self, bus: "ZenohBus", keyexpr: str, handler: MessageHandler,
-                 latest_only: bool) -> None:
-        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
-        self.latest_only = latest_only
-        self.latest: dict[str, bytes] = {}
-        self.lock = threading.Lock()
-        self.active = True
-        self.entity: Any = None
-        self.arrived = 0  # samples that reached this subscription
-        self.superseded = 0  # latest_only: samples replaced by a newer one before poll()
-
-    def on_sample(self, sample: zenoh.Sample) -> None:
-        # Runs on zenoh's thread: enqueue only, never raise (an exception here is swallowed).
-        try:
-            if sample.kind != zenoh.SampleKind.PUT:
-                return
-            key, data = str(sample.key_expr), sample.payload.to_bytes()
-            # Local publications run this on the publisher's thread, remote ones on zenoh's.
-            with self.lock:
-                self.arrived += 1
-                if self.latest_only:
-                    fresh = key not in self.latest
-                    self.superseded += not fresh
-                    self.latest[key] = data
-            if not self.latest_only:
-                self.bus._queue.put((_MSG, self, key, data))
-            elif fresh:
-                self.bus._queue.put((_LATEST, self, key))
-        except Exception:  # pragma: no cover - defensive, the process must keep receiving
-            log.exception("%s: subscriber callback failed", self.bus.node)
-
-    def take_latest(self, key: str) -> bytes | None:
-        with self.lock:
-            return self.latest.pop(key, None)
-
-    def undeclare(self) -> None:
-        if self.active:
-            self.active = False
-            self.bus._undeclare(self.entity)
-            self.bus._entities.discard(self)
-
-
-class _ZenohWatcher(Subscription):
-    def __init__(self, bus: "ZenohBus", handler: LivelinessHandler) -> None:
-        self.bus, self.handler = bus, handler
-        self.known: set[str] = set()
-        self.active = True
-        self.entity: Any = None
-
-    def on_sample(self, sample: zenoh.Sample) -> None:
-        try:
-            node = str(sample.key_expr).rsplit("/", 1)[-1]
-            self.bus._queue.put((_LIVE, self, node, sample.kind == zenoh.SampleKind.PUT))
-        except Exception:  # pragma: no cover
-            log.exception("%s: liveliness callback failed", self.bus.node)
-
-    def undeclare(self) -> None:
-        if self.active:
-            self.active = False
-            self.bus._undeclare(self.entity)
-            self.bus._entities.discard(self)
-
-
-class _ZenohQueryable(Subscription):
-    def __init__(self, bus: "ZenohBus", keyexpr: str, handler: QueryHandler) -> None:
-        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
-        self.active = True
-        self.entity: Any = None
-
-    def on_query(self, query: zenoh.Query) -> None:
-        try:
-            asked = str(query.key_expr)
-            for body in self.handler(asked, str(query.parameters)):
-                key, data = self.bus._reply_bytes(body)
-                if intersects(key, asked):
-                    query.reply(key, data, encoding=_ENCODING)
-                else:
-                    log.warning("%s: reply on %s does not match query %s; dropped",
-                                self.bus.node, key, asked)
-        except Exception:
-            log.exception("%s: queryable %s failed", self.bus.node, self.keyexpr)
-        finally:
-            query.drop()  # finalise now: the getter gets its answer without waiting for timeout
-
-    def undeclare(self) -> None:
-        if self.active:
-            self.active = False
-            self.bus._undeclare(self.entity)
-            self.bus._entities.discard(self)
 
 
 class ZenohBus(Bus):
@@ -181,7 +90,7 @@ class ZenohBus(Bus):
         if key is None:
             key = self._key_cache.key(body)
         data = encode(env)
-        self._publisher(key, env.type).put(data, encoding=_ENCODING)
+        self._publisher(key, env.type).put(data, encoding=ENCODING)
         with self._stats_lock:
             self.stats.published[env.type] += 1
         return env
@@ -189,7 +98,7 @@ class ZenohBus(Bus):
     def subscribe(self, keyexpr: str, handler: MessageHandler, *,
                   latest_only: bool = False) -> Subscription:
         self._check_open()
-        sub = _ZenohSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
+        sub = ZenohSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
         sub.entity = self._session.declare_subscriber(
             keyexpr, zenoh.handlers.Callback(sub.on_sample, indirect=False))
         self._entities.add(sub)
@@ -203,7 +112,7 @@ class ZenohBus(Bus):
 
     def watch_liveliness(self, handler: LivelinessHandler) -> Subscription:
         self._check_open()
-        watcher = _ZenohWatcher(self, handler)
+        watcher = ZenohWatcher(self, handler)
         # history=True: tokens alive now are reported too, and no concurrent join is missed
         # (ZENOH.md §4.7).
         watcher.entity = self._session.liveliness().declare_subscriber(
@@ -214,7 +123,7 @@ class ZenohBus(Bus):
 
     def declare_queryable(self, keyexpr: str, handler: QueryHandler) -> Subscription:
         self._check_open()
-        queryable = _ZenohQueryable(self, check_keyexpr(keyexpr), handler)
+        queryable = ZenohQueryable(self, check_keyexpr(keyexpr), handler)
         queryable.entity = self._session.declare_queryable(
             keyexpr, zenoh.handlers.Callback(queryable.on_query, indirect=False))
         self._entities.add(queryable)
@@ -247,11 +156,11 @@ class ZenohBus(Bus):
             if reply.ok is not None:
                 nodes.add(str(reply.ok.key_expr).rsplit("/", 1)[-1])
         for entity in list(self._entities):
-            if isinstance(entity, _ZenohWatcher) and entity.active:
+            if isinstance(entity, ZenohWatcher) and entity.active:
                 for node in nodes - entity.known:
-                    self._queue.put((_LIVE, entity, node, True))
+                    self._queue.put((LIVE, entity, node, True))
                 for node in entity.known - nodes:
-                    self._queue.put((_LIVE, entity, node, False))
+                    self._queue.put((LIVE, entity, node, False))
         return nodes
 
     def router_connected(self) -> bool:
@@ -285,7 +194,7 @@ class ZenohBus(Bus):
         if self._closed:
             return
         self._closed = True
-        self._queue.put((_WAKE,))  # a poll() blocked in another thread returns now
+        self._queue.put((WAKE,))  # a poll() blocked in another thread returns now
         for entity in list(self._entities):
             entity.undeclare()
         if self._token is not None:
@@ -335,7 +244,7 @@ class ZenohBus(Bus):
         if publisher is None:
             qos = qos_for(type_name)
             publisher = self._session.declare_publisher(
-                key, encoding=_ENCODING, congestion_control=_CONGESTION[qos.congestion],
+                key, encoding=ENCODING, congestion_control=_CONGESTION[qos.congestion],
                 priority=_PRIORITY[qos.priority], express=qos.express)
             if len(self._publishers) >= _MAX_PUBLISHERS:
                 oldest = next(iter(self._publishers))
@@ -353,14 +262,14 @@ class ZenohBus(Bus):
 
     def _dispatch(self, item: tuple) -> int:
         kind = item[0]
-        if kind == _MSG:
+        if kind == MSG:
             _, sub, key, data = item
-        elif kind == _LATEST:
+        elif kind == LATEST:
             _, sub, key = item
             data = sub.take_latest(key)
             if data is None:
                 return 0
-        elif kind == _LIVE:
+        elif kind == LIVE:
             _, watcher, node, alive = item
             if not watcher.active or alive == (node in watcher.known):
                 return 0
