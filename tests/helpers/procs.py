@@ -95,12 +95,20 @@ class Child:
                         return found
                 seen = len(lines)
                 left = deadline - time.monotonic()
-                if left <= 0 or (not any(t.is_alive() for t in self._readers)
-                                 and seen == len(self.stdout_lines) + len(self.stderr_lines)):
-                    raise ReadyTimeout(
-                        f"{self.name}: no line matching {regex.pattern!r} within {timeout}s "
-                        f"(exit code {self.popen.poll()}); output:\n{self.output()}")
+                ended = not any(t.is_alive() for t in self._readers)
+                if left <= 0 or ended:
+                    break
                 self._cond.wait(min(left, 0.5))
+        if ended:  # output closed: the child is exiting; let it report its code
+            try:
+                self.popen.wait(min(max(left, 0.0), 2.0))
+            except subprocess.TimeoutExpired:
+                pass
+            what = "output ended"
+        else:
+            what = f"no line matching within {timeout}s"
+        raise ReadyTimeout(f"{self.name}: {what} (pattern {regex.pattern!r}, exit code "
+                           f"{self.popen.poll()}); output:\n{self.output()}")
 
     def signal(self, sig: int) -> None:
         """Send `sig` to the child's whole process group (no-op if it is gone)."""
@@ -118,8 +126,10 @@ class Child:
     def wait(self, timeout: float = 10.0) -> int:
         """Wait for the child to exit; returns its exit code (negative: killed by that signal)."""
         rc = self.popen.wait(timeout)
+        # Collect the last output; bounded, since a descendant may still hold the pipes open.
+        deadline = time.monotonic() + 1.0
         for reader in self._readers:
-            reader.join(timeout)
+            reader.join(max(0.0, deadline - time.monotonic()))
         return rc
 
     def _read(self, stream, sink: list[str]) -> None:
@@ -225,9 +235,20 @@ class RouterProc:
 
 def start_router(procs: ProcessGroup, endpoint: str | None = None,
                  timeout: float = 10.0) -> RouterProc:
-    """Start `python -m muster router --listen <endpoint>` and wait for ROUTER_READY."""
-    endpoint = endpoint or free_endpoint()
-    child = procs.python("-m", "muster", "router", "--listen", endpoint,
-                         ready=r"^ROUTER_READY (\S+) (\S+)", timeout=timeout, name="router")
-    assert child.match is not None
-    return RouterProc(child.match.group(1), child.match.group(2), child)
+    """Start `python -m muster router --listen <endpoint>` and wait for ROUTER_READY.
+
+    Without `endpoint`, a free port is picked; if another process takes it first (the router
+    then exits with "address already in use"), a new port is tried, up to three times."""
+    for attempt in range(3):
+        listen = endpoint or free_endpoint()
+        try:
+            child = procs.python("-m", "muster", "router", "--listen", listen,
+                                 ready=r"^ROUTER_READY (\S+) (\S+)", timeout=timeout,
+                                 name="router")
+        except ReadyTimeout as exc:
+            if endpoint is None and attempt < 2 and "address already in use" in str(exc):
+                continue
+            raise
+        assert child.match is not None
+        return RouterProc(child.match.group(1), child.match.group(2), child)
+    raise AssertionError("unreachable")
