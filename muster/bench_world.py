@@ -123,6 +123,38 @@ def run(robots: int = 100, objects: int = 200, seconds: float = 60.0, seed: int 
     }
 
 
+def run_mission_bench(path: str, seed: int = 0, timeout: float = 1200.0) -> dict:
+    """Run a library mission with the scripted crew (muster.crew); RTF and step times."""
+    from missions.loader import load_mission
+    from muster.crew import Crew
+    from world.sim import CONTROL_EVERY, WorldSim
+    from world.space import DT
+
+    mission = load_mission(path)
+    sim = WorldSim(mission, seed=seed)
+    crew = Crew(sim)
+    times: list[float] = []
+    clock = time.perf_counter
+    wall0 = clock()
+    while sim.time < timeout and not crew.finished():
+        crew.tick()
+        for _ in range(CONTROL_EVERY):
+            t0 = clock()
+            sim.step()
+            times.append(clock() - t0)
+    wall = clock() - wall0
+    times.sort()
+    return {
+        "mission": mission.id, "robots": len(mission.robots),
+        "objects": len(mission.boxes) + len(mission.items), "achieved": crew.finished(),
+        "sim_seconds": round(sim.time, 3), "wall_seconds": round(wall, 3),
+        "real_time_factor": round(sim.time / wall, 2),
+        "step_ms": {"median": round(statistics.median(times) * 1e3, 4),
+                    "p99": round(times[int(0.99 * (len(times) - 1))] * 1e3, 4),
+                    "max": round(times[-1] * 1e3, 4)},
+    }
+
+
 def register(bench_app: typer.Typer) -> None:
     @bench_app.command("world")
     def world_cmd(
@@ -131,13 +163,22 @@ def register(bench_app: typer.Typer) -> None:
         seconds: float = typer.Option(60.0, "--seconds", min=0.1, help="sim seconds to step"),
         seed: int = typer.Option(0, "--seed"),
         json_file: Path = typer.Option(None, "--json", help="write the summary here"),
+        mission: Path = typer.Option(None, "--mission",
+                                     help="run this mission with a scripted crew instead"),
     ) -> None:
         """Real-time factor of the world physics (no messaging).
 
+        Steps a generated arena (--robots, --objects) for --seconds of sim time, or, with
+        --mission, a mission file driven by a scripted crew until every task is achieved.
         Example: muster bench world --robots 100 --objects 200 --seconds 60 --json world.json
         """
-        res = run(robots, objects, seconds, seed)
-        typer.echo(f"world: {res['robots']} robots, {res['objects']} objects, "
+        from .errors import user_errors
+
+        with user_errors():
+            res = run_mission_bench(str(mission), seed) if mission else run(robots, objects,
+                                                                             seconds, seed)
+        label = f"{res['mission']} (achieved: {res['achieved']}), " if mission else ""
+        typer.echo(f"world: {label}{res['robots']} robots, {res['objects']} objects, "
                    f"{res['sim_seconds']:.1f} sim s in {res['wall_seconds']:.2f} wall s")
         typer.echo(f"  real-time factor {res['real_time_factor']:.1f}x   step median "
                    f"{res['step_ms']['median']:.3f} ms   p99 {res['step_ms']['p99']:.3f} ms")

@@ -64,3 +64,39 @@ def steer(pos: np.ndarray, radius: np.ndarray, vel: np.ndarray, vmax: np.ndarray
     push = (K_AWAY * (w * w))[:, None] * away + (K_TANGENT * w * ahead)[:, None] * side * tang
     np.add.at(out, i, push * vmax[i][:, None])
     return out
+
+
+YIELD_GAP = 0.1  # m: an idle robot this close to something on the move steps aside
+
+
+def make_way(pos: np.ndarray, radius: np.ndarray, vmax: np.ndarray, discs: np.ndarray,
+             disc_radius: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Velocities (a, 2) for idle robots at `pos` to step out of the way of active discs.
+
+    discs (b, 2) with disc_radius (b,) and unit `heading` (b, 2): robots on the move (their
+    commanded direction) and boxes being pushed (their push direction). An idle robot within
+    YIELD_GAP of one steps sideways off its line of travel, so a push or a passing robot is not
+    blocked by a robot that merely stands there holding its place with its motor.
+    """
+    out = np.zeros_like(pos)
+    if len(pos) == 0 or len(discs) == 0:
+        return out
+    dx = pos[:, 0:1] - discs[:, 0]
+    dy = pos[:, 1:2] - discs[:, 1]
+    dist = np.sqrt(dx * dx + dy * dy)
+    gap = dist - radius[:, None] - disc_radius[None, :]
+    i, j = np.nonzero(gap < YIELD_GAP)
+    if len(i) == 0:
+        return out
+    away = np.stack((dx[i, j], dy[i, j]), axis=1) / np.maximum(dist[i, j], 1e-9)[:, None]
+    m = heading[j]
+    ahead = (away * m).sum(axis=1)
+    keep = ahead > -0.2  # only what is coming towards us (or alongside), not moving away
+    i, away, m, ahead = i[keep], away[keep], m[keep], ahead[keep]
+    aside = away - ahead[:, None] * m
+    norm = np.sqrt((aside * aside).sum(axis=1))
+    right = np.stack((m[:, 1], -m[:, 0]), axis=1)  # straight ahead: go to its right
+    aside = np.where((norm > 0.2)[:, None], aside / np.maximum(norm, 1e-9)[:, None], right)
+    np.add.at(out, i, aside + 0.3 * away)
+    sp = np.sqrt((out * out).sum(axis=1))
+    return out * (np.where(sp > 0, 0.6 * vmax / np.maximum(sp, 1e-9), 0.0))[:, None]

@@ -30,7 +30,8 @@ ARRIVE_GAIN = 2.0  # 1/s: slow down over the last metre (no overshoot at the con
 STUCK_TIME = 2.0  # s without 0.1 m of progress means stuck
 STUCK_NEAR = 1.0  # m: stuck this close to the goal counts as arrived (crowded spot)
 PUSH_SPEED = 0.6  # fraction of max speed while pushing
-PUSH_DONE = 0.08  # m: the box is at its goal point
+PUSH_DONE = 0.06  # m: the box is this close to its goal point along both of its axes
+FACE_SWITCH = 1.3  # switch faces once the other axis has this much more way to go
 PUSH_GAP = 0.04  # m between co-pushers side by side
 CONTACT_TOL = 0.06  # m: a pusher this close to its box (or to the pusher ahead) is in contact
 REPLAN_SHIFT = 0.5  # m: re-plan an approach when its target moved this much
@@ -47,6 +48,7 @@ class Controller:
         self.boxes = list(bodies.boxes.values())
         self.box_index = {bx.id: i for i, bx in enumerate(self.boxes)}
         self.robot_index = {rb.id: i for i, rb in enumerate(self.robots)}
+        self._faces: dict[str, int] = {}  # box -> face its pushers press on (see _face)
         n, m = len(self.robots), len(self.boxes)
         self.disc_radius = np.concatenate((
             np.array([r.radius for r in self.robots]),
@@ -121,6 +123,7 @@ class Controller:
         vel = [(0.0, 0.0)] * len(robots)
         moving: list[int] = []
         pushers = self._pushers()
+        self._plans: dict[str, tuple] = {}
         for i, rb in enumerate(robots):
             p = (pos[i][0], pos[i][1])
             rb.last_pos = p
@@ -141,6 +144,7 @@ class Controller:
             if v != (0.0, 0.0):
                 moving.append(i)
         if moving:
+            moving += self._make_way(rpos, boxes, vel, moving, pushers)
             self._avoid(moving, rpos, bdata, vel, pushers)
         self._headings(rpos)
         return np.array(vel, dtype=np.float64).reshape(-1, 2)
@@ -150,7 +154,7 @@ class Controller:
         return math.hypot(p[0] - c[0], p[1] - c[1]) <= DOCK_RADIUS
 
     def _pushers(self) -> dict[str, list[RobotBody]]:
-        """Robots in PUSH mode by box, in mission order (their slot order behind the box)."""
+        """Robots in PUSH mode by box, in mission order (the first one's goal steers the box)."""
         out: dict[str, list[RobotBody]] = {bx.id: [] for bx in self.boxes}
         for rb in self.robots:
             if rb.mode == PUSH and not rb.carrier and not rb.stopped:
@@ -194,30 +198,73 @@ class Controller:
         rb.path.insert(0, (p[0] - (ty - p[1]) / d * off, p[1] + (tx - p[0]) / d * off))
         return False
 
+    def _face(self, bx: BoxBody, row: list[float], goal: Point) -> tuple[float, float, float, float, float]:
+        """The face the pushers of `bx` press on, chosen once per tick for all of them.
+
+        A box is pushed square on one face, along that face's inward normal (pushing a corner
+        or a slanted face makes the pushers slide off and the box spin), so it travels to its
+        goal in a staircase: along one box axis, then the other. The face in use is kept until
+        the other axis has clearly more way to go (hysteresis), so pushers do not keep walking
+        round the box. Returns (dx, dy) the push direction, h the box's half extent along it,
+        w across it, and the way left along it.
+        """
+        bpx, bpy, _, _, ang = row
+        ca, sa = math.cos(ang), math.sin(ang)
+        gx, gy = goal[0] - bpx, goal[1] - bpy
+        comps = (gx * ca + gy * sa, -gx * sa + gy * ca)  # goal offset in the box frame
+        ways = (comps[0], comps[1], -comps[0], -comps[1])  # way left along +x, +y, -x, -y
+        best = max(range(4), key=ways.__getitem__)
+        cur = self._faces.get(bx.id, best)
+        if best != cur and (ways[best] > FACE_SWITCH * ways[cur] or ways[cur] < PUSH_DONE):
+            cur = best
+        self._faces[bx.id] = cur
+        axis_x = cur % 2 == 0
+        sign = 1.0 if cur < 2 else -1.0
+        dx, dy = (ca * sign, sa * sign) if axis_x else (-sa * sign, ca * sign)
+        hw, hh = bx.half
+        return dx, dy, (hw if axis_x else hh), (hh if axis_x else hw), ways[cur]
+
+    def _plan(self, bx: BoxBody, row: list[float], group: list[RobotBody]) -> tuple:
+        """Face and slots of one box's pushers, once per tick (cached until the next tick).
+
+        Slots go by where the pushers are: the ones nearest the face fill the first row, each
+        row is ordered across the face, so two pushers never have to swap places to get to
+        their slots.
+        """
+        face = self._face(bx, row, group[0].goal)
+        ux, uy, h, w, _ = face
+        r = max(rb.radius for rb in group)
+        spacing = 2.0 * r + PUSH_GAP
+        per_row = int(2.0 * w / spacing) + 1
+        nx, ny = -uy, ux
+        rel = [((rb.last_pos[0] - row[0]) * ux + (rb.last_pos[1] - row[1]) * uy,
+                (rb.last_pos[0] - row[0]) * nx + (rb.last_pos[1] - row[1]) * ny, rb.id)
+               for rb in group]
+        rel.sort(key=lambda a: (-a[0], a[2]))  # nearest the face first
+        slots: dict[str, tuple[float, float]] = {}  # robot -> (lateral offset, back distance)
+        first = min(per_row, len(group))
+        laterals = [(c - (first - 1) / 2.0) * spacing for c in range(first)]
+        for k in range(0, len(rel), per_row):
+            row_members = sorted(rel[k:k + per_row], key=lambda a: (a[1], a[2]))
+            for col, (_, _, rid) in enumerate(row_members):
+                slots[rid] = (laterals[col], h + r + 0.02 + (k // per_row) * spacing)
+        return face, spacing, slots
+
     def _push(self, rb: RobotBody, p: Point, boxes: list[list[float]], group: list[RobotBody],
               t: float) -> tuple[float, float]:
         bx = self.b.boxes[rb.box]
-        bpx, bpy, _, _, ang = boxes[self.box_index[rb.box]]
-        gx, gy = rb.goal
-        ux, uy = gx - bpx, gy - bpy
-        dist = math.hypot(ux, uy)
-        if dist < PUSH_DONE:
+        row_ = boxes[self.box_index[rb.box]]
+        plan = self._plans.get(bx.id)
+        if plan is None:
+            plan = self._plans[bx.id] = self._plan(bx, row_, group)
+        (ux, uy, h, w, way), spacing, slots = plan
+        bpx, bpy, ang = row_[0], row_[1], row_[4]
+        if way < PUSH_DONE:
             rb.pushing = False
             return (0.0, 0.0)
-        ux, uy = ux / dist, uy / dist
         nx, ny = -uy, ux
-        ca, sa = math.cos(ang), math.sin(ang)
-        hw, hh = bx.half
-        h = hw * abs(ux * ca + uy * sa) + hh * abs(-ux * sa + uy * ca)  # support along -u
-        w = hw * abs(nx * ca + ny * sa) + hh * abs(-nx * sa + ny * ca)  # half width across u
         r = rb.radius
-        spacing = 2.0 * r + PUSH_GAP
-        slot = group.index(rb)
-        per_row = int(2.0 * w / spacing) + 1
-        row, col = divmod(slot, per_row)
-        first_row = min(per_row, len(group))
-        lateral = (col - (first_row - 1) / 2.0) * spacing if col < first_row else 0.0
-        back = h + r + 0.02 + row * spacing
+        lateral, back = slots[rb.id]
         ax, ay = bpx - ux * back + nx * lateral, bpy - uy * back + ny * lateral
         rx, ry = p[0] - bpx, p[1] - bpy
         along, lat = rx * ux + ry * uy, rx * nx + ry * ny
@@ -234,9 +281,9 @@ class Controller:
             else:
                 return self._approach(rb, p, (bpx, bpy), (ux, uy), (nx, ny), h, w, lat, along,
                                       (ax, ay), t)
-        gap = box_gap(p, (bpx, bpy), ca, sa, bx.half) - r
-        rb.pushing = gap <= CONTACT_TOL + row * spacing
-        s = vmax * PUSH_SPEED * min(1.0, max(0.25, dist / 0.6))
+        gap = box_gap(p, (bpx, bpy), math.cos(ang), math.sin(ang), bx.half) - r
+        rb.pushing = gap <= CONTACT_TOL + back - (h + r + 0.02)
+        s = vmax * PUSH_SPEED * min(1.0, max(0.25, way / 0.6))
         c = max(-0.5, min(0.5, 2.0 * (lateral - lat))) * vmax
         return (ux * s + nx * c, uy * s + ny * c)
 
@@ -304,6 +351,45 @@ class Controller:
         rows = out.tolist()
         for i in moving:
             vel[i] = (rows[i][0], rows[i][1])
+
+    def _make_way(self, rpos: np.ndarray, boxes: list[list[float]],
+                  vel: list[tuple[float, float]], moving: list[int],
+                  pushers: dict[str, list[RobotBody]]) -> list[int]:
+        """Idle robots step aside for robots on the move and boxes being pushed; returns them."""
+        idle = [i for i, rb in enumerate(self.robots)
+                if not (rb.carrier or rb.stopped or rb.docked)
+                and (rb.mode == IDLE or (rb.mode == GOTO and rb.arrived))]
+        if not idle:
+            return []
+        centres, radii, heads = [], [], []
+        for i in moving:
+            vx, vy = vel[i]
+            sp = math.hypot(vx, vy)
+            centres.append(rpos[i, :2])
+            radii.append(self.robot_radius[i])
+            heads.append((vx / sp, vy / sp))
+        n = len(self.robots)
+        for bid, group in pushers.items():
+            active = [rb for rb in group if rb.pushing]
+            if active and bid in self._faces:
+                k = self.box_index[bid]
+                vx = sum(vel[self.robot_index[rb.id]][0] for rb in active)
+                vy = sum(vel[self.robot_index[rb.id]][1] for rb in active)
+                sp = math.hypot(vx, vy)
+                if sp > 1e-6:
+                    centres.append(boxes[k][:2])
+                    radii.append(self.disc_radius[n + k])
+                    heads.append((vx / sp, vy / sp))
+        idx = np.array(idle)
+        vmax = np.array([self.robots[i].speed for i in idle])
+        v = avoidance.make_way(rpos[idx, :2], self.robot_radius[idx], vmax, np.array(centres),
+                               np.array(radii), np.array(heads))
+        out = []
+        for k, i in enumerate(idle):
+            if v[k, 0] != 0.0 or v[k, 1] != 0.0:
+                vel[i] = (float(v[k, 0]), float(v[k, 1]))
+                out.append(i)
+        return out
 
     def _headings(self, rpos: np.ndarray) -> None:
         """Heading follows the velocity of a robot that moves (its body does not rotate)."""

@@ -73,7 +73,8 @@ def _map(ax, mission: Mission) -> None:
             ys = [p[1] for p in t.points]
             ax.plot(xs, ys, "x", color=task_colour(t.id, mission), ms=6, mew=1.5)
         elif t.type == "dwell" and t.location is not None:
-            ax.plot(*t.location, marker="o", ms=10, mfc="none", mec=task_colour(t.id, mission), mew=1.2)
+            ax.plot(*t.location, marker="o", ms=10, mfc="none", mec=task_colour(t.id, mission),
+                    mew=1.2)
 
 
 def render_frame(mission: Mission, state: WorldState, path: str | Path,
@@ -105,18 +106,34 @@ def render_frame(mission: Mission, state: WorldState, path: str | Path,
     for r in state.robots:
         rad = mission.robot_type(r.id).radius if r.id in mission.robot_by_id else 0.25
         col = task_colour(r.task, mission)
-        ax.add_patch(patches.Circle((r.x, r.y), rad, fc=col, ec="black" if not r.stopped else "red",
+        ax.add_patch(patches.Circle((r.x, r.y), rad, fc=col, ec="red" if r.stopped else "black",
                                     lw=1.5 if r.stopped else 0.6, zorder=3))
         ax.plot([r.x, r.x + rad * math.cos(r.theta)], [r.y, r.y + rad * math.sin(r.theta)],
                 color="black", lw=0.6, zorder=3)
         ax.text(r.x, r.y + rad + 0.1, r.id, fontsize=5, ha="center", zorder=5)
         if r.task:
             teams.setdefault(r.task, []).append((r.x, r.y))
+    where = {o.id: (o.x, o.y) for o in state.objects}
     for task, pts in teams.items():
-        if len(pts) > 1:  # a coalition: join its members
-            for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
-                ax.plot([x0, x1], [y0, y1], color=task_colour(task, mission), lw=1.0, ls="--", zorder=2)
+        if len(pts) < 2:
+            continue
+        # A coalition: spokes from each member to what it works on (its object, its place,
+        # else the members' centroid), dashed in the task's colour.
+        hub = _anchor(mission, task, where) or (sum(p[0] for p in pts) / len(pts),
+                                                sum(p[1] for p in pts) / len(pts))
+        for x, y in pts:
+            ax.plot([x, hub[0]], [y, hub[1]], color=task_colour(task, mission), lw=1.2,
+                    ls="--", zorder=2.5)
     return _save(fig, path)
+
+
+def _anchor(mission: Mission, task_id: str, where: Mapping[str, tuple[float, float]]):
+    t = mission.task_by_id.get(task_id)
+    if t is None:
+        return None
+    if t.object and t.object in where:
+        return where[t.object]
+    return t.location
 
 
 def plot_trajectories(mission: Mission, tracks: Mapping[str, Track], path: str | Path,

@@ -8,9 +8,9 @@ message type) and every task event at once (reliable, BLOCK). The `snapshot/worl
 runs on the transport's thread, so it only reads `self._snapshot`, a frozen `Snapshot` the loop
 replaces after each batch of steps.
 
-If the host cannot keep up with `speed`, sim time falls behind the wall clock; beyond MAX_LAG
-sim seconds the pacing origin is moved up (the backlog is dropped rather than run in a burst)
-and the measured speed is what `WorldState.speed` reports.
+If the host cannot keep up with `speed`, sim time falls behind the wall clock; a backlog beyond
+MAX_LAG sim seconds is dropped (the pacing origin moves up) rather than run in a burst, and the
+speed really achieved is what `WorldState.speed` then reports.
 """
 
 from __future__ import annotations
@@ -114,10 +114,11 @@ class WorldRuntime:
             target = sim0 + (now - wall0) * self.speed
             lag = target - self.sim.time
             if lag > MAX_LAG:
-                # Too slow for `speed`: drop the backlog instead of bursting through it.
-                self.stats.dropped_sim_time += lag
-                wall0, sim0 = now, self.sim.time
-                target = self.sim.time
+                # Too slow for `speed`: keep at most MAX_LAG of backlog, drop the rest, rather
+                # than bursting through it later.
+                self.stats.dropped_sim_time += lag - MAX_LAG
+                sim0 -= lag - MAX_LAG
+                target = self.sim.time + MAX_LAG
                 window = (window[0], window[1], True)
             if now - window[0] >= 1.0:
                 window = self._measure(window, now)

@@ -1,0 +1,121 @@
+"""The world runtime over the in-memory bus: commands in, states and task events out, pacing."""
+
+from __future__ import annotations
+
+import pytest
+
+from missions.model import Box, Rect, Task, Zone
+from protocol.memory_bus import MemoryNetwork
+from protocol.messages import Command, Fault, Snapshot, TaskEvent, WorldState
+from tests.world.builders import PUSHER, mission, role
+from world import WorldSim
+from world.runtime import STATE_PERIOD, WorldRuntime
+
+pytestmark = pytest.mark.timeout(60)
+
+
+class FakeClock:
+    def __init__(self, step: float = 0.0):
+        self.t, self.step = 0.0, step
+
+    def __call__(self) -> float:
+        self.t += self.step
+        return self.t
+
+
+def setup(speed: float = 1.0, clock=None):
+    m = mission([("r1", PUSHER, (2.0, 6.0)), ("r2", PUSHER, (2.0, 8.0))],
+                boxes=[Box("b", (5.0, 6.0), mass=1.0)], zones=[Zone("z", Rect(9, 5, 11, 7))],
+                tasks=[Task("p", "push", (role("push"),), object="b", target="z")], mid="rt")
+    net = MemoryNetwork(seed=1)
+    wbus, r1, mon = net.bus("world", "rt"), net.bus("r1", "rt"), net.bus("mon", "rt")
+    rt = WorldRuntime(WorldSim(m, seed=1), wbus, speed=speed, clock=clock or FakeClock())
+    got: dict[str, list] = {"state": [], "task": [], "alive": []}
+    mon.subscribe(mon.keys.world_state(), lambda k, e: got["state"].append(e))
+    mon.subscribe(mon.keys.family_all("task"), lambda k, e: got["task"].append(e))
+    mon.watch_liveliness(lambda node, alive: got["alive"].append((node, alive)))
+    rt.setup()
+    return net, rt, r1, mon, got
+
+
+def test_setup_declares_the_token_last_and_answers_snapshots():
+    net, rt, r1, mon, got = setup()
+    net.flush()
+    mon.poll()
+    assert ("world", True) in got["alive"]
+    replies = mon.get(mon.keys.snapshot("world"))
+    assert len(replies) == 1 and isinstance(replies[0].body, Snapshot)
+    snap = replies[0].body
+    assert snap.role == "world" and [b.task for b in snap.tasks] == ["p"]
+    assert snap.tasks[0].state == "pending"
+
+
+def test_commands_drive_the_body_and_events_come_out_in_order():
+    net, rt, r1, mon, got = setup()
+    r1.publish(Command(robot="r1", kind="push", task="p", target="b", x=10.0, y=6.0))
+    net.flush()
+    rt.run_until(30.0)
+    while not rt.sim.tasks.achieved("p") and rt.sim.time < 60.0:
+        rt.run_until(rt.sim.time + 1.0)
+    net.flush()
+    mon.poll()
+    events = [e.body for e in got["task"]]
+    assert all(isinstance(b, TaskEvent) for b in events)
+    states = [b.state for b in events]
+    assert states[0] == "started" and states[-1] == "achieved" and states.count("achieved") == 1
+    assert all(e.sender == "world" for e in got["task"])
+    assert rt.stats.commands == 1 and rt.stats.refused == 0
+    # world/state at 20 Hz of sim time, with the sim time in the envelope and the body.
+    states = [e.body for e in got["state"]]
+    assert all(isinstance(s, WorldState) for s in states)
+    expected = rt.sim.time / STATE_PERIOD
+    assert expected - 2 <= len(states) <= expected + 2
+    assert got["state"][-1].sim_time == states[-1].time
+    snap = mon.get(mon.keys.snapshot("world"))[0].body
+    assert snap.tasks[0].state == "achieved" and snap.tasks[0].end > 0
+
+
+def test_a_command_for_another_robot_is_not_obeyed():
+    net, rt, r1, mon, got = setup()
+    # r1 signs a command for r2: the key (cmd/r2) and the sender (r1) disagree.
+    r1.publish(Command(robot="r2", kind="goto", x=8.0, y=8.0))
+    net.flush()
+    rt.run_until(3.0)
+    assert rt.stats.commands == 0
+    assert rt.bus.stats.rejected
+    assert rt.sim.bodies.robots["r2"].last_pos == (2.0, 8.0)
+
+
+def test_faults_arrive_on_the_fault_keys():
+    net, rt, r1, mon, got = setup()
+    launcher = net.bus("launcher", "rt")
+    launcher.publish(Fault(kind="drain", target="r2", value=100.0))
+    net.flush()
+    rt.run_until(0.2)
+    assert rt.stats.faults == 1
+    assert rt.sim.bodies.robots["r2"].battery == PUSHER.battery.capacity - 100.0
+
+
+def test_run_paces_sim_time_at_speed_and_stops():
+    clock = FakeClock(step=0.001)  # every clock read advances the wall clock 1 ms
+    net, rt, r1, mon, got = setup(speed=4.0, clock=clock)
+    rt.frame_every = 0.5
+    rt.on_frame = lambda sim: rt.stop() if sim.time >= 3.0 else None
+    rt.run()
+    wall = clock.t
+    assert 3.0 <= rt.sim.time <= 3.6
+    assert abs(rt.sim.time / wall - 4.0) < 0.5  # sim seconds per wall second ~ speed
+    assert rt.stats.dropped_sim_time == 0.0
+
+
+def test_a_host_too_slow_drops_the_backlog_and_reports_its_real_speed():
+    clock = FakeClock(step=0.05)  # each read: 50 ms of wall time, so 20x is impossible
+    net, rt, r1, mon, got = setup(speed=20.0, clock=clock)
+    rt.frame_every = 0.5
+    rt.on_frame = lambda sim: rt.stop() if sim.time >= 6.0 else None
+    rt.run()
+    assert rt.stats.dropped_sim_time > 0.0
+    net.flush()
+    mon.poll()
+    last = got["state"][-1].body
+    assert last.speed < 20.0
