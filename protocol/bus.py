@@ -25,7 +25,7 @@ from __future__ import annotations
 import abc
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Self
 
 from .keys import KeySpace
 from .messages import Body, Envelope
@@ -137,7 +137,7 @@ class Bus(abc.ABC):
 
         After close, `poll` returns 0 and `publish`/`subscribe`/`get` raise BusClosed."""
 
-    def __enter__(self) -> "Bus":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

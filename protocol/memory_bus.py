@@ -84,7 +84,9 @@ class MemoryBus(Bus):
     """One node's bus on a `MemoryNetwork`; create it with `network.bus(node, mission)`.
 
     `poll(timeout)` never sleeps: when its inbox is empty it moves the network clock forward to
-    the next deliveries, up to now + timeout, until something arrives for this node.
+    the next deliveries, up to now + timeout, until something arrives for this node. `get`
+    calls the matching queryables at once (its timeout is not used). Envelopes carry the
+    simulated clock as their wall time.
     """
 
     def __init__(self, network: MemoryNetwork, node: str, mission: str) -> None:
