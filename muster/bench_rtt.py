@@ -1,9 +1,10 @@
 """`muster bench rtt`: publish/subscribe round trip through a Zenoh router, protocol included.
 
 ping (this process) publishes a `Status` on status/ping; pong (a child process) answers each one
-with its own `Status` on status/pong; both are `ZenohBus` clients of one router, so every round
-trip pays encode, two router hops each way... exactly what muster processes pay: encode and
-validation on send, decode and the key/sender check on receipt, callback-to-loop hand-off.
+with its own `Status` on status/pong. Both are `ZenohBus` clients of one router, so a round trip
+crosses the router twice and pays what every muster message pays: encoding (with the codec's
+validation) on send, decoding and the sender/key checks on receipt, and the hand-off from
+zenoh's callback thread to the process loop.
 
     muster bench rtt --count 2000 --json runs/rtt.json
 """
