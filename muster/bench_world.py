@@ -37,7 +37,8 @@ def bench_mission(robots: int, objects: int, seed: int = 0) -> Mission:
     zones = tuple(Zone(f"z{i}", Rect(x - 1.5, y - 1.5, x + 1.5, y + 1.5))
                   for i, (x, y) in enumerate(((3, 3), (w - 3, 3), (3, h - 3), (w - 3, h - 3))))
     obstacles = tuple(Rect(x, y, x + 2.0, y + 0.6) for x, y in
-                      ((w * 0.3, h * 0.3), (w * 0.6, h * 0.3), (w * 0.3, h * 0.7), (w * 0.6, h * 0.7)))
+                      ((w * 0.3, h * 0.3), (w * 0.6, h * 0.3),
+                       (w * 0.3, h * 0.7), (w * 0.6, h * 0.7)))
 
     def spot() -> tuple[float, float]:
         while True:

@@ -29,18 +29,20 @@ def parse_scales(items: list[str]) -> dict[str, float]:
 
 def world(
     mission_file: Path = typer.Argument(..., help="Mission TOML file."),
-    connect: list[str] = typer.Option(..., "--connect", "-e",
-                                      help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
+    connect: list[str] = typer.Option(
+        ..., "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
     speed: float = typer.Option(1.0, "--speed", help="Sim seconds per wall second."),
     seed: int = typer.Option(0, "--seed", help="Seed for every random choice of the world."),
-    robots: Optional[int] = typer.Option(None, "--robots",
-                                         help="Resize the fleet to N robots (as `muster up --robots`)."),
-    snapshot_every: float = typer.Option(0.0, "--snapshot-every",
-                                         help="Write a PNG frame every S sim seconds (needs --out)."),
+    robots: Optional[int] = typer.Option(
+        None, "--robots", help="Resize the fleet to N robots (as `muster up --robots`)."),
+    snapshot_every: float = typer.Option(
+        0.0, "--snapshot-every", help="Write a PNG frame every S sim seconds (needs --out)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for PNG frames."),
     duration_scale: Optional[list[str]] = typer.Option(
-        None, "--duration-scale", help="TASK=FACTOR: scale that dwell task's duration (repeatable)."),
-    verbose: bool = typer.Option(False, "--verbose", "-v", help="Log refused commands; tracebacks."),
+        None, "--duration-scale",
+        help="TASK=FACTOR: scale that dwell task's duration (repeatable)."),
+    verbose: bool = typer.Option(False, "--verbose", "-v",
+                                 help="Log refused commands; tracebacks."),
 ) -> None:
     """Simulate the mission's physics and publish world/state and task events.
 

@@ -60,13 +60,15 @@ class Crew:
 
     def _staff(self, task: Task) -> None:
         busy = self._busy()
-        free = [rb for rid, rb in self.sim.bodies.robots.items() if rid not in busy and not rb.stopped]
+        free = [rb for rid, rb in self.sim.bodies.robots.items()
+                if rid not in busy and not rb.stopped]
         sx, sy = self.m.task_start(task)
         free.sort(key=lambda rb: (math.hypot(rb.last_pos[0] - sx, rb.last_pos[1] - sy), rb.id))
         members: list[list[str]] = []
         taken: set[str] = set()
         for role in task.roles:
-            got = [rb.id for rb in free if rb.id not in taken and rb.has_all(role.caps)][:role.count]
+            got = [rb.id for rb in free
+                   if rb.id not in taken and rb.has_all(role.caps)][:role.count]
             if len(got) < role.count:
                 return
             taken.update(got)
@@ -151,7 +153,7 @@ class Crew:
             return
         c, me = bodies[carrier], bodies[rid]
         reach = c.radius + me.radius + 0.45
-        yield lambda: math.hypot(c.last_pos[0] - me.last_pos[0], c.last_pos[1] - me.last_pos[1]) < reach
+        yield lambda: math.dist(c.last_pos, me.last_pos) < reach
         yield Command(robot=rid, kind="board", task=task.id, target=carrier)
         yield lambda: self.sim.tasks.achieved(task.id)
         yield Command(robot=rid, kind="alight", task="")

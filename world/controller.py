@@ -2,9 +2,9 @@
 
 `Controller.command()` turns a `Command` into a mode (or an immediate action such as grip or
 board); `Controller.tick()` runs at the control rate (below the physics rate) and sets every
-robot's motor target velocity: follow the planned path, push a box from the side facing away
-from its goal together with the other pushers, hold still. Robot-robot separation and steering
-around boxes come from `world.avoidance`, static obstacles from `world.planner`.
+robot's motor target velocity: follow the planned path, push a box with the other pushers
+(`world.pushing`), hold still, or step aside for something on the move. Robot-robot separation
+and steering around boxes come from `world.avoidance`, static obstacles from `world.planner`.
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ from missions.model import Mission, Point
 from protocol.messages import Command
 
 from . import avoidance
-from .bodies import DOCK, DWELL, GOTO, IDLE, INSPECT, PUSH, BoxBody, RobotBody
+from .bodies import DOCK, DWELL, GOTO, IDLE, INSPECT, PUSH, RobotBody
 from .handling import Handling
+from .pushing import Pushing
 from .space import Bodies
 
 WAYPOINT_TOL = 0.25  # m: intermediate waypoints are passed, not hit
@@ -29,13 +30,6 @@ DOCK_RADIUS = 0.4  # m: a robot this close to a charger's point can dock
 ARRIVE_GAIN = 2.0  # 1/s: slow down over the last metre (no overshoot at the control rate)
 STUCK_TIME = 2.0  # s without 0.1 m of progress means stuck
 STUCK_NEAR = 1.0  # m: stuck this close to the goal counts as arrived (crowded spot)
-PUSH_SPEED = 0.6  # fraction of max speed while pushing
-PUSH_DONE = 0.06  # m: the box is this close to its goal point along both of its axes
-FACE_SWITCH = 1.3  # switch faces once the other axis has this much more way to go
-PUSH_GAP = 0.04  # m between co-pushers side by side
-CONTACT_TOL = 0.06  # m: a pusher this close to its box (or to the pusher ahead) is in contact
-REPLAN_SHIFT = 0.5  # m: re-plan an approach when its target moved this much
-MOVING = (GOTO, DOCK, DWELL, INSPECT)
 
 
 class Controller:
@@ -48,7 +42,7 @@ class Controller:
         self.boxes = list(bodies.boxes.values())
         self.box_index = {bx.id: i for i, bx in enumerate(self.boxes)}
         self.robot_index = {rb.id: i for i, rb in enumerate(self.robots)}
-        self._faces: dict[str, int] = {}  # box -> face its pushers press on (see _face)
+        self.pushing = Pushing(bodies.boxes, bodies.planners, self._follow)
         n, m = len(self.robots), len(self.boxes)
         self.disc_radius = np.concatenate((
             np.array([r.radius for r in self.robots]),
@@ -123,7 +117,7 @@ class Controller:
         vel = [(0.0, 0.0)] * len(robots)
         moving: list[int] = []
         pushers = self._pushers()
-        self._plans: dict[str, tuple] = {}
+        self.pushing.begin_tick()
         for i, rb in enumerate(robots):
             p = (pos[i][0], pos[i][1])
             rb.last_pos = p
@@ -137,7 +131,7 @@ class Controller:
             if rb.stopped or rb.mode == IDLE or rb.arrived:
                 continue
             if rb.mode == PUSH:
-                v = self._push(rb, p, boxes, pushers[rb.box], t)
+                v = self.pushing.velocity(rb, p, boxes, pushers[rb.box], t)
             else:
                 v = self._follow(rb, p, t)
             vel[i] = v
@@ -198,124 +192,6 @@ class Controller:
         rb.path.insert(0, (p[0] - (ty - p[1]) / d * off, p[1] + (tx - p[0]) / d * off))
         return False
 
-    def _face(self, bx: BoxBody, row: list[float], goal: Point) -> tuple[float, float, float, float, float]:
-        """The face the pushers of `bx` press on, chosen once per tick for all of them.
-
-        A box is pushed square on one face, along that face's inward normal (pushing a corner
-        or a slanted face makes the pushers slide off and the box spin), so it travels to its
-        goal in a staircase: along one box axis, then the other. The face in use is kept until
-        the other axis has clearly more way to go (hysteresis), so pushers do not keep walking
-        round the box. Returns (dx, dy) the push direction, h the box's half extent along it,
-        w across it, and the way left along it.
-        """
-        bpx, bpy, _, _, ang = row
-        ca, sa = math.cos(ang), math.sin(ang)
-        gx, gy = goal[0] - bpx, goal[1] - bpy
-        comps = (gx * ca + gy * sa, -gx * sa + gy * ca)  # goal offset in the box frame
-        ways = (comps[0], comps[1], -comps[0], -comps[1])  # way left along +x, +y, -x, -y
-        best = max(range(4), key=ways.__getitem__)
-        cur = self._faces.get(bx.id, best)
-        if best != cur and (ways[best] > FACE_SWITCH * ways[cur] or ways[cur] < PUSH_DONE):
-            cur = best
-        self._faces[bx.id] = cur
-        axis_x = cur % 2 == 0
-        sign = 1.0 if cur < 2 else -1.0
-        dx, dy = (ca * sign, sa * sign) if axis_x else (-sa * sign, ca * sign)
-        hw, hh = bx.half
-        return dx, dy, (hw if axis_x else hh), (hh if axis_x else hw), ways[cur]
-
-    def _plan(self, bx: BoxBody, row: list[float], group: list[RobotBody]) -> tuple:
-        """Face and slots of one box's pushers, once per tick (cached until the next tick).
-
-        Slots go by where the pushers are: the ones nearest the face fill the first row, each
-        row is ordered across the face, so two pushers never have to swap places to get to
-        their slots.
-        """
-        face = self._face(bx, row, group[0].goal)
-        ux, uy, h, w, _ = face
-        r = max(rb.radius for rb in group)
-        spacing = 2.0 * r + PUSH_GAP
-        per_row = int(2.0 * w / spacing) + 1
-        nx, ny = -uy, ux
-        rel = [((rb.last_pos[0] - row[0]) * ux + (rb.last_pos[1] - row[1]) * uy,
-                (rb.last_pos[0] - row[0]) * nx + (rb.last_pos[1] - row[1]) * ny, rb.id)
-               for rb in group]
-        rel.sort(key=lambda a: (-a[0], a[2]))  # nearest the face first
-        slots: dict[str, tuple[float, float]] = {}  # robot -> (lateral offset, back distance)
-        first = min(per_row, len(group))
-        laterals = [(c - (first - 1) / 2.0) * spacing for c in range(first)]
-        for k in range(0, len(rel), per_row):
-            row_members = sorted(rel[k:k + per_row], key=lambda a: (a[1], a[2]))
-            for col, (_, _, rid) in enumerate(row_members):
-                slots[rid] = (laterals[col], h + r + 0.02 + (k // per_row) * spacing)
-        return face, spacing, slots
-
-    def _push(self, rb: RobotBody, p: Point, boxes: list[list[float]], group: list[RobotBody],
-              t: float) -> tuple[float, float]:
-        bx = self.b.boxes[rb.box]
-        row_ = boxes[self.box_index[rb.box]]
-        plan = self._plans.get(bx.id)
-        if plan is None:
-            plan = self._plans[bx.id] = self._plan(bx, row_, group)
-        (ux, uy, h, w, way), spacing, slots = plan
-        bpx, bpy, ang = row_[0], row_[1], row_[4]
-        if way < PUSH_DONE:
-            rb.pushing = False
-            return (0.0, 0.0)
-        nx, ny = -uy, ux
-        r = rb.radius
-        lateral, back = slots[rb.id]
-        ax, ay = bpx - ux * back + nx * lateral, bpy - uy * back + ny * lateral
-        rx, ry = p[0] - bpx, p[1] - bpy
-        along, lat = rx * ux + ry * uy, rx * nx + ry * ny
-        vmax = rb.speed
-        if rb.push_phase == 1:
-            slipped = abs(lat - lateral) > spacing * 0.9 or along > -(h + 0.3 * r)
-            lost = along < -(back + 0.5)
-            if slipped or lost:
-                rb.push_phase = 0
-        if rb.push_phase == 0:
-            rb.pushing = False
-            if math.hypot(p[0] - ax, p[1] - ay) < 0.12:
-                rb.push_phase = 1
-            else:
-                return self._approach(rb, p, (bpx, bpy), (ux, uy), (nx, ny), h, w, lat, along,
-                                      (ax, ay), t)
-        gap = box_gap(p, (bpx, bpy), math.cos(ang), math.sin(ang), bx.half) - r
-        rb.pushing = gap <= CONTACT_TOL + back - (h + r + 0.02)
-        s = vmax * PUSH_SPEED * min(1.0, max(0.25, way / 0.6))
-        c = max(-0.5, min(0.5, 2.0 * (lateral - lat))) * vmax
-        return (ux * s + nx * c, uy * s + ny * c)
-
-    def _approach(self, rb: RobotBody, p: Point, bp: Point, u: Point, n: Point, h: float,
-                  w: float, lat: float, along: float, a: Point, t: float) -> tuple[float, float]:
-        """Get behind the box: around its side if the robot is beside or in front of it."""
-        r = rb.radius
-        side = -1.0 if lat < 0.0 else 1.0
-        clear = w + r + 0.3
-        if along > 0.0 and abs(lat) < clear:
-            target = (bp[0] + n[0] * side * clear, bp[1] + n[1] * side * clear)
-        elif along > -(h + r):
-            back = h + r + 0.2
-            target = (bp[0] + n[0] * side * clear - u[0] * back, bp[1] + n[1] * side * clear - u[1] * back)
-        else:
-            target = a
-        far = math.hypot(target[0] - p[0], target[1] - p[1])
-        if far > 1.5:
-            # Long way: plan around static obstacles; re-plan when the target has moved.
-            if rb.path_goal is None or math.hypot(target[0] - rb.path_goal[0],
-                                                  target[1] - rb.path_goal[1]) > REPLAN_SHIFT:
-                rb.path = self.b.planners[r].path(p, target)
-                rb.path_goal = target
-            rb.tol = 0.1
-            if rb.path:
-                v = self._follow(rb, p, t)
-                rb.arrived = False
-                return v
-        rb.path, rb.path_goal = [], None
-        s = min(rb.speed, ARRIVE_GAIN * far + 0.1)
-        return ((target[0] - p[0]) / far * s, (target[1] - p[1]) / far * s) if far > 1e-9 else (0.0, 0.0)
-
     def _avoid(self, moving: list[int], rpos: np.ndarray, bdata: np.ndarray,
                vel: list[tuple[float, float]], pushers: dict[str, list[RobotBody]]) -> None:
         n = len(self.robots)
@@ -324,7 +200,7 @@ class Controller:
         for i in moving:
             rb = self.robots[i]
             if rb.mode == PUSH:
-                # Its own box is not an obstacle (_approach routes around it), nor are the
+                # Its own box is not an obstacle (Pushing routes around it), nor are the
                 # robots pushing with it.
                 si.append(i)
                 sj.append(n + self.box_index[rb.box])
@@ -371,7 +247,7 @@ class Controller:
         n = len(self.robots)
         for bid, group in pushers.items():
             active = [rb for rb in group if rb.pushing]
-            if active and bid in self._faces:
+            if active and bid in self.pushing.faces:
                 k = self.box_index[bid]
                 vx = sum(vel[self.robot_index[rb.id]][0] for rb in active)
                 vy = sum(vel[self.robot_index[rb.id]][1] for rb in active)
@@ -399,10 +275,3 @@ class Controller:
             heads = np.arctan2(vy[moving], vx[moving]).tolist()
             for i, h in zip(moving.tolist(), heads):
                 self.robots[i].heading = h
-
-
-def box_gap(p: Point, centre: Point, ca: float, sa: float, half: Point) -> float:
-    """Distance from point p to a box (centre, rotation cos/sin, half extents); 0 inside."""
-    dx, dy = p[0] - centre[0], p[1] - centre[1]
-    lx, ly = abs(dx * ca + dy * sa) - half[0], abs(-dx * sa + dy * ca) - half[1]
-    return math.hypot(max(lx, 0.0), max(ly, 0.0))

@@ -143,7 +143,8 @@ class WorldRuntime:
             self._publish_events()
             if sim.time + 1e-9 >= self._next_state:
                 self._publish_state()
-            if self.on_frame is not None and self.frame_every > 0 and sim.time + 1e-9 >= self._next_frame:
+            frame_due = self.frame_every > 0 and sim.time + 1e-9 >= self._next_frame
+            if self.on_frame is not None and frame_due:
                 self._next_frame = sim.time + self.frame_every
                 self.on_frame(sim)
             if self.clock() - t_wall > MAX_BATCH_WALL:
@@ -151,7 +152,11 @@ class WorldRuntime:
         self._snapshot = sim.snapshot()
 
     def _publish_events(self) -> None:
-        for ev in self.sim.drain_task_events():
+        events = self.sim.drain_task_events()
+        if events:
+            # The snapshot first: whoever reacts to an event and asks gets at least that news.
+            self._snapshot = self.sim.snapshot()
+        for ev in events:
             self.bus.publish(ev, sim_time=self.sim.time)
             self.stats.events += 1
 

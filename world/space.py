@@ -78,7 +78,8 @@ def _walls(space: pymunk.Space, mission: Mission) -> None:
         seg.friction = 0.2
         space.add(seg)
     for o in mission.arena.obstacles:
-        poly = pymunk.Poly(sb, [(o.xmin, o.ymin), (o.xmax, o.ymin), (o.xmax, o.ymax), (o.xmin, o.ymax)])
+        corners = [(o.xmin, o.ymin), (o.xmax, o.ymin), (o.xmax, o.ymax), (o.xmin, o.ymax)]
+        poly = pymunk.Poly(sb, corners)
         poly.filter = pymunk.ShapeFilter(categories=CAT_OBSTACLE)
         poly.friction = 0.2
         space.add(poly)
@@ -132,7 +133,8 @@ def _item(space: pymunk.Space, item_id: str, pos, mass: float, radius: float) ->
     return ItemBody(item_id, body, shape, radius)
 
 
-_FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.ANGLE | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
+_F = pb.BodyFields
+_FIELDS = _F.BODY_ID | _F.ANGLE | _F.POSITION | _F.VELOCITY
 _LAYOUT = pb.get_body_layout(_FIELDS)
 _STRIDE = _LAYOUT.float_stride
 _POS = _LAYOUT[pb.BodyFields.POSITION][0]

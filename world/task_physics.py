@@ -102,7 +102,8 @@ class PushTracker(_Tracker):
                     progress=1.0 - rem / self.d0, remaining=rem)
         if not pushers:
             self.anchor_t = None
-        elif self.anchor_t is None or math.hypot(p.x - self.anchor[0], p.y - self.anchor[1]) > BLOCK_MOVE:
+        elif (self.anchor_t is None
+              or math.hypot(p.x - self.anchor[0], p.y - self.anchor[1]) > BLOCK_MOVE):
             self.anchor, self.anchor_t = (p.x, p.y), t
         elif t - self.anchor_t >= BLOCK_TIME:
             force = sum(rb.force for rb in pushers) / len(pushers)

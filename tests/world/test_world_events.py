@@ -50,7 +50,8 @@ def test_delivery_before_its_dependency_counts_only_once_the_dependency_is_done(
                             target="z")])
     sim = WorldSim(m)
     for rid, it in (("g1", "a"), ("g2", "b")):
-        sim.apply(Command(robot=rid, kind="grip", task="first" if it == "a" else "second", target=it))
+        task = "first" if it == "a" else "second"
+        sim.apply(Command(robot=rid, kind="grip", task=task, target=it))
     sim.apply(Command(robot="g2", kind="goto", task="second", x=10.0, y=7.0))
     assert sim.run_until(lambda s: s.bodies.robots["g2"].arrived, 20.0)
     sim.apply(Command(robot="g2", kind="release", task="second"))

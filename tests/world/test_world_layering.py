@@ -1,4 +1,4 @@
-"""The world imports protocol and missions only: never agent/, monitor/ or muster/ (DESIGN.md §2)."""
+"""The world imports protocol and missions only, never agent/, monitor/ or muster/ (DESIGN §2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""`muster world` as a process over Zenoh: readiness, commands, events, snapshots, frames, SIGTERM."""
+"""`muster world` as a process over Zenoh: readiness, commands, events, snapshot, frames, exit."""
 
 from __future__ import annotations
 
