@@ -54,13 +54,12 @@ class Controller:
 
     def command(self, rb: RobotBody, cmd: Command, t: float) -> str | None:
         """Adopt `cmd`; returns None, or why it was refused (the body then just holds)."""
+        if rb.carrier and cmd.kind not in ("alight", "stop"):
+            return "boarded: only alight or stop"  # a rider keeps its task and its seat
         rb.command, rb.task = cmd, cmd.task
         rb.pushing = False
         if cmd.kind != "dock" and rb.docked:
             rb.docked = ""
-        if rb.carrier and cmd.kind not in ("alight", "stop"):
-            rb.mode = IDLE
-            return "boarded: only alight or stop"
         kind = cmd.kind
         if kind in ("goto", "inspect", "dwell"):
             mode = {"goto": GOTO, "inspect": INSPECT, "dwell": DWELL}[kind]

@@ -118,7 +118,7 @@ class Handling:
         rb.ctrl.velocity = (0.0, 0.0)
         rb.shape.filter = ROBOT_FILTER
         space.add(rb.motor)
-        rb.last_pos = spot
+        rb.last_pos = rb.odo_pos = spot  # stepping off is not driving
         return None
 
     def free_spot(self, centre, dist: float, radius: float, heading: float) -> Point:
