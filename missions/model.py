@@ -95,11 +95,16 @@ class RobotType:
     mass: float = 10.0  # kg
     battery: Battery = field(default_factory=Battery)
 
+    @cached_property
+    def cap_set(self) -> frozenset[str]:
+        """Capabilities this type really has (rating > 0)."""
+        return frozenset(c for c, v in self.capabilities.items() if v > 0.0)
+
     def has(self, cap: str) -> bool:
-        return self.capabilities.get(cap, 0.0) > 0.0
+        return cap in self.cap_set
 
     def has_all(self, caps: tuple[str, ...]) -> bool:
-        return all(self.has(c) for c in caps)
+        return self.cap_set.issuperset(caps)
 
     def rating(self, caps: tuple[str, ...]) -> float:
         """u = sum of c(r, a) over the required abilities (file 002, §4.1)."""

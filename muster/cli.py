@@ -25,6 +25,7 @@ def _register() -> None:
     cmd_bench.register(app)
     from . import cmd_router; cmd_router.register(app)  # noqa: E702
     from . import cmd_world; cmd_world.register(app)  # noqa: E702
+    from . import cmd_sim; cmd_sim.register(app)  # noqa: E702
 
 
 _register()

@@ -102,6 +102,11 @@ class KeySpace:
     def bid(self, task: str, robot: str) -> str:
         return self._key("bid", task, robot)
 
+    def bids(self, task: str) -> str:
+        """Every bid for one task (what its auctioneer listens to)."""
+        check_id(task)
+        return f"{self.prefix}/bid/{task}/*"
+
     def award(self, task: str, robot: str) -> str:
         return self._key("award", task, robot)
 

@@ -208,6 +208,11 @@ class MemoryBus(Bus):
         return self._declared.get(key)
 
     @property
+    def pending(self) -> int:
+        """Items waiting in this bus's inbox for the next `poll()`."""
+        return len(self._inbox)
+
+    @property
     def alive(self) -> bool:
         """False once the bus was killed or closed."""
         return self._alive

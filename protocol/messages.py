@@ -184,6 +184,7 @@ class Auction:
     deadline: float = num(0.0, MAX_TIME)  # sim time at which the round closes at the latest
     cost: float = num(0.0, MAX_TIME)  # the auctioneer's own cost for the task
     cancel: bool = False  # True withdraws the auction (a better competing auction won)
+    basis: float = num_default(0.0, 0.0, MAX_TIME)  # world time the auctioneer decided on
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -183,8 +183,8 @@ def compare_decoders(obj: Any) -> None:
     cls = m.BODY_BY_TYPE[obj["type"]]
     try:
         body = msgpack.unpackb(msgpack.packb(obj.get("body")), use_list=False)
-    except ValueError:  # nested past msgpack's limits: the codec never sees such a body
-        return
+    except (ValueError, OverflowError):  # past msgpack's depth or int limits: the codec never
+        return                           # sees such a body
     verdicts = []
     for decoder in (decoder_for(cls), lambda v: check_map(cls, v)):
         try:

@@ -1,0 +1,168 @@
+"""A robot's beliefs: tasks' physical states, peers alive and where, auctions and coalitions.
+
+Updated only from events (world task events, peer messages, liveliness), never by guessing;
+the classification, the look-ahead and the selection read from here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from missions.model import Mission, Point, Task
+from protocol.messages import Auction, Status
+
+from .coalition import LIVE_STATES, Coalition, auction_order
+
+
+@dataclass
+class TaskState:
+    task: Task
+    achieved: bool = False
+    achieved_at: float = -1.0
+    started_at: float = -1.0  # physical start reported by the world (-1: not started)
+    world_robots: tuple[str, ...] = ()
+    reqno_hint: int = 0  # world's estimate of robots needed (blocked push)
+    penalized: set[str] = field(default_factory=set)  # robots that overran its time limit
+
+
+@dataclass
+class OpenAuction:
+    task: str
+    auction_id: str
+    auctioneer: str
+    cost: float
+    deadline: float
+    roles: tuple
+    opened_at: float
+
+    @property
+    def order(self) -> tuple[float, str]:
+        return auction_order(self.cost, self.auctioneer)
+
+
+@dataclass
+class PeerView:
+    robot: str
+    pos: Point
+    battery: float = 0.0
+    state: str = "idle"
+    task: str = ""
+    last_heard: float = 0.0
+
+
+class Beliefs:
+    """Everything one robot believes; mutated by the core's event handlers."""
+
+    def __init__(self, mission: Mission, me: str):
+        self.mission = mission
+        self.me = me
+        self.tasks: dict[str, TaskState] = {t.id: TaskState(t) for t in mission.tasks}
+        self.alive: set[str] = {me}
+        self.peers: dict[str, PeerView] = {
+            r.id: PeerView(r.id, (r.pose[0], r.pose[1])) for r in mission.robots}
+        self.auctions: dict[str, dict[str, OpenAuction]] = {}  # task -> auction id -> auction
+        self.coalitions: dict[str, Coalition] = {}  # auction id -> coalition
+        self.version = 0  # bumped on every change that can alter a decision
+        self.world_time = 0.0  # latest world time stamp seen (task events)
+        self._index_version = -1
+        self._live: dict[str, Coalition] = {}
+        self._members: dict[str, list[Coalition]] = {}
+
+    # ---------------------------------------------------------------- tasks
+    def achieved(self, task_id: str) -> bool:
+        return self.tasks[task_id].achieved
+
+    def deps_done(self, task: Task) -> bool:
+        return all(self.tasks[d].achieved for d in task.deps)
+
+    def mark_achieved(self, task_id: str, now: float) -> bool:
+        ts = self.tasks[task_id]
+        if ts.achieved:
+            return False
+        ts.achieved, ts.achieved_at = True, now
+        for c in self.coalitions_for(task_id):
+            c.move("done", now)
+        self.auctions.pop(task_id, None)
+        self.version += 1
+        return True
+
+    def remaining(self) -> list[str]:
+        return [t for t, s in self.tasks.items() if not s.achieved]
+
+    # ---------------------------------------------------------------- peers
+    def peer_joined(self, robot: str) -> bool:
+        if robot in self.alive or robot not in self.peers:
+            return False
+        self.alive.add(robot)
+        self.version += 1
+        return True
+
+    def peer_lost(self, robot: str) -> bool:
+        if robot not in self.alive or robot == self.me:
+            return False
+        self.alive.discard(robot)
+        self.version += 1
+        return True
+
+    def update_peer(self, st: Status, now: float) -> None:
+        pv = self.peers.get(st.robot)
+        if pv is None:
+            return
+        pv.pos, pv.battery, pv.state, pv.task, pv.last_heard = (st.x, st.y), st.battery, \
+            st.state, st.task, now
+
+    # ---------------------------------------------------------------- auctions
+    def add_auction(self, a: Auction, auctioneer: str, now: float) -> OpenAuction:
+        oa = OpenAuction(a.task, a.auction_id, auctioneer, a.cost, a.deadline, a.roles, now)
+        self.auctions.setdefault(a.task, {})[a.auction_id] = oa
+        self.version += 1
+        return oa
+
+    def drop_auction(self, task: str, auction_id: str) -> None:
+        per = self.auctions.get(task)
+        if per and per.pop(auction_id, None) is not None:
+            self.version += 1
+            if not per:
+                del self.auctions[task]
+
+    def winning_auction(self, task: str) -> OpenAuction | None:
+        per = self.auctions.get(task)
+        if not per:
+            return None
+        return min(per.values(), key=lambda a: a.order)
+
+    # ---------------------------------------------------------------- coalitions
+    # Every change of a coalition's liveness or membership bumps `version`; the indexes below
+    # are rebuilt lazily from it.
+    def _reindex(self) -> None:
+        if self._index_version == self.version:
+            return
+        self._index_version = self.version
+        self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
+        live: dict[str, Coalition] = {}
+        members: dict[str, list[Coalition]] = {}
+        for c in sorted(self.coalitions.values(), key=lambda c: (c.formed_at, c.auction_id)):
+            live.setdefault(c.task, c)
+            for r in c.members:
+                members.setdefault(r, []).append(c)
+        self._live, self._members = live, members
+
+    def coalitions_for(self, task_id: str) -> list[Coalition]:
+        return [c for c in self.coalitions.values() if c.task == task_id and c.live]
+
+    def live_coalition(self, task_id: str) -> Coalition | None:
+        self._reindex()
+        c = self._live.get(task_id)
+        return c if c is not None and c.live else None
+
+    def commitments(self, robot: str) -> list[Coalition]:
+        self._reindex()
+        return [c for c in self._members.get(robot, ()) if c.live and robot in c.members]
+
+    def busy_robots(self) -> set[str]:
+        self._reindex()
+        return {r for r, cs in self._members.items() if any(c.state in LIVE_STATES for c in cs)}
+
+    def in_execution(self, task_id: str) -> bool:
+        """'In execution' in the paper's sense: some coalition owns it or an auction is open."""
+        return self.live_coalition(task_id) is not None or task_id in self.auctions

@@ -1,0 +1,156 @@
+"""Task classification for one robot (file 000, §IV-B definitions), kept incrementally.
+
+- suitable:     the robot has the capabilities of at least one of the task's roles;
+- executable:   the robots alive can fill every role (a robot fills one role);
+- in execution: a coalition owns the task or an auction for it is open;
+- achieved:     the world reported it achieved;
+- eligible:     suitable, executable, neither in execution nor achieved;
+- active:       eligible and every predecessor achieved;  inactive: eligible, waiting on one.
+
+Only tasks touched by a change are reclassified: an achievement dirties the task and its
+successors, an auction or coalition change dirties its task, a death or birth dirties all.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+
+from missions.model import Mission, Task
+
+from .beliefs import Beliefs
+
+CLASSES = ("ineligible", "achieved", "in_execution", "active", "inactive")
+
+
+def role_slots(task: Task) -> list[int]:
+    """Role index per slot: a task with roles [2 pushers, 1 camera] has slots [0, 0, 1]."""
+    return [i for i, r in enumerate(task.roles) for _ in range(r.count)]
+
+
+def can_fill(mission: Mission, task: Task, robots: list[str]) -> bool:
+    """True when `robots` can fill every role of `task`, one role per robot."""
+    slots = role_slots(task)
+    if len(slots) > len(robots):
+        return False
+    if len(task.roles) == 1:
+        caps = task.roles[0].caps
+        return sum(mission.robot_type(r).has_all(caps) for r in robots) >= task.roles[0].count
+    g = nx.Graph()
+    slot_nodes = [("s", i) for i in range(len(slots))]
+    g.add_nodes_from(slot_nodes)
+    for r in robots:
+        rt = mission.robot_type(r)
+        for i, role in enumerate(slots):
+            if rt.has_all(task.roles[role].caps):
+                g.add_edge(("s", i), ("r", r))
+    matching = nx.bipartite.hopcroft_karp_matching(g, top_nodes=slot_nodes)
+    return all(s in matching for s in slot_nodes)
+
+
+class Classifier:
+    """Keeps the class of every task for robot `beliefs.me`, recomputing only what changed."""
+
+    def __init__(self, beliefs: Beliefs):
+        self.b = beliefs
+        m = beliefs.mission
+        my_type = m.robot_type(beliefs.me)
+        self.suitable = {t.id for t in m.tasks if any(my_type.has_all(r.caps) for r in t.roles)}
+        self.successors: dict[str, list[str]] = {t.id: [] for t in m.tasks}
+        for t in m.tasks:
+            for d in t.deps:
+                self.successors[d].append(t.id)
+        self.cls: dict[str, str] = {}
+        self._executable: dict[str, bool] = {}
+        self._alive_seen: frozenset[str] = frozenset()
+        self._dirty: set[str] = set(beliefs.tasks)
+        self._critical_key: tuple | None = None
+        self._critical: list[tuple[str, float]] = []
+
+    def touch(self, task_id: str) -> None:
+        self._dirty.add(task_id)
+
+    def touch_achieved(self, task_id: str) -> None:
+        self._dirty.add(task_id)
+        self._dirty.update(self.successors[task_id])
+
+    def refresh(self) -> dict[str, str]:
+        alive = frozenset(self.b.alive)
+        if alive != self._alive_seen:
+            self._alive_seen = alive
+            self._executable.clear()
+            self._dirty.update(self.b.tasks)
+        for tid in self._dirty:
+            self.cls[tid] = self._classify(tid)
+        self._dirty.clear()
+        return self.cls
+
+    def executable(self, task_id: str) -> bool:
+        if task_id not in self._executable:
+            task = self.b.tasks[task_id].task
+            self._executable[task_id] = can_fill(self.b.mission, task, sorted(self.b.alive))
+        return self._executable[task_id]
+
+    def _classify(self, tid: str) -> str:
+        b = self.b
+        ts = b.tasks[tid]
+        if ts.achieved:
+            return "achieved"
+        if tid not in self.suitable or not self.executable(tid):
+            return "ineligible"
+        if b.in_execution(tid):
+            return "in_execution"
+        return "active" if b.deps_done(ts.task) else "inactive"
+
+    def of(self, cls: str) -> list[str]:
+        return [t for t, c in self.refresh().items() if c == cls]
+
+    def eligible(self) -> list[str]:
+        return [t for t, c in self.refresh().items() if c in ("active", "inactive")]
+
+    def eligible_for_plan(self) -> list[str]:
+        """Fleet-wide (not only this robot's) tasks a look-ahead schedules: not achieved, not
+        started (per the world), executable, and not waiting on a task that can never run."""
+        self.refresh()
+        b = self.b
+        owned = {t for t, s in b.tasks.items() if s.started_at >= 0}
+        out: list[str] = []
+        ok: dict[str, bool] = {}
+
+        def runnable(tid: str) -> bool:
+            if tid not in ok:
+                ts = b.tasks[tid]
+                ok[tid] = ts.achieved or tid in owned or (
+                    self.executable(tid) and all(runnable(d) for d in ts.task.deps))
+            return ok[tid]
+
+        for tid, ts in b.tasks.items():
+            if not ts.achieved and tid not in owned and runnable(tid):
+                out.append(tid)
+        return out
+
+
+def critical_list(beliefs: Beliefs, classifier: Classifier) -> list[tuple[str, float]]:
+    """Eligible tasks with P(t) = required / suitable robots alive > 0.5, highest P first.
+
+    For a task with several roles P is taken over its tightest role. Cached per belief version.
+    """
+    key = (beliefs.version, len(beliefs.alive))
+    if classifier._critical_key == key:
+        return classifier._critical
+    m = beliefs.mission
+    alive = sorted(beliefs.alive)
+    capable: dict[tuple[str, ...], int] = {}
+    out: list[tuple[str, float]] = []
+    for tid in classifier.eligible():
+        task = beliefs.tasks[tid].task
+        p = 0.0
+        for role in task.roles:
+            n = capable.get(role.caps)
+            if n is None:
+                n = capable[role.caps] = sum(m.robot_type(r).has_all(role.caps) for r in alive)
+            p = max(p, role.count / n if n else float("inf"))
+        if p > 0.5:
+            out.append((tid, p))
+    out.sort(key=lambda x: (-x[1], x[0]))
+    classifier._critical_key, classifier._critical = key, out
+    return out

@@ -1,0 +1,671 @@
+"""The decision core of one robot: events in, actions out (sans-IO, DESIGN.md §2, §5).
+
+It owns the protocol mechanics around a pluggable strategy: answering calls for bids, running
+its own auctions, forming, repairing and disbanding coalitions, the synchronised start, driving
+its body through the execution controllers, and the status heartbeat. It never reads a clock,
+never sleeps and never touches a socket; the same events in the same order give the same actions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from missions.model import Mission, Task
+from protocol.messages import (Auction, Award, Bid, Body, Command, Intent, Join, Leave, Member,
+                               NoBid, Role, Snapshot, Status, TaskBelief, TaskEvent)
+
+from .auction import Round, missing_roles, suitable_robots
+from .beliefs import Beliefs, OpenAuction
+from .classify import Classifier
+from .coalition import Coalition, robot_sort_key
+from .costs import task_cost
+from .dptss import Dptss
+from .events import (Action, BodyUpdate, Event, Listen, PeerJoined, PeerLost, PeerMessage,
+                     Publish, Start, Tick, WakeUp, WorldTask)
+from .execution import Body as BodyState
+from .execution import Controller
+from .greedy import Greedy
+from .strategy import CoreConfig, Strategy, View
+
+STRATEGIES: dict[str, type[Strategy]] = {"dptss": Dptss, "greedy": Greedy}
+
+
+def coalition_order(c: Coalition) -> tuple[float, str]:
+    """Conflict rule between two coalitions for one task: the cheaper (its slowest member's
+    cost) wins, then the lower leader id."""
+    return (round(max(c.costs.values(), default=0.0), 9), robot_sort_key(c.leader))
+
+
+class DecisionCore:
+    def __init__(self, mission: Mission, robot: str, strategy: str = "dptss",
+                 config: CoreConfig | None = None):
+        if strategy not in STRATEGIES:
+            raise ValueError(f"unknown strategy {strategy!r}; known: {', '.join(STRATEGIES)}")
+        self.mission = mission
+        self.me = robot
+        self.config = config or CoreConfig()
+        self.b = Beliefs(mission, robot)
+        self.cls = Classifier(self.b)
+        rt = mission.robot_type(robot)
+        pose = mission.robot_by_id[robot].pose
+        self.body = BodyState(pose[0], pose[1], rt.battery.capacity)
+        self.view = View(mission, robot, self.b, self.cls, self.body, self.config)
+        self.strategy: Strategy = STRATEGIES[strategy](self.view)
+        self.round: Round | None = None
+        self.pending: tuple[str, str, float] | None = None  # (task, auction id, forget at)
+        self.waiting: tuple[str, float] | None = None  # (task, take the lead at)
+        self.backoff: dict[str, float] = {}  # task -> do not auction before
+        self.controllers: dict[str, Controller] = {}  # coalition auction id -> controller
+        self.queued: list[str] = []  # coalition ids joined for after the current task
+        self._early: dict[str, list[tuple[str, Join | Leave]]] = {}  # before their award
+        self._deferred: dict[str, OpenAuction] = {}  # calls for bids newer than our world view
+        self._bases: dict[str, float] = {}
+        self.started = False
+        self.now = 0.0
+        self._seq = 0
+        self._next_status = 0.0
+        self._status_sig: tuple | None = None
+        self._wake_at = math.inf
+        self._out: list[Action] = []
+        self._local = 0  # bumped when this robot's own protocol state changes
+        self.decisions = 0
+
+    # ================================================================== entry point
+    def handle(self, ev: Event) -> list[Action]:
+        """Feed one event; returns the actions to carry out, in order."""
+        self._out = []
+        self.now = ev.now
+        before = (self.b.version, self._local)
+        match ev:
+            case Start():
+                self._on_start(ev)
+            case BodyUpdate():
+                self._on_body(ev)
+            case WorldTask():
+                self._on_world(ev.event, ev.at if ev.at >= 0 else ev.now)
+            case PeerMessage():
+                if ev.sender != self.me:
+                    self._on_message(ev.sender, ev.body)
+            case PeerJoined():
+                if self.b.peer_joined(ev.node):
+                    self._reclassify_all()
+            case PeerLost():
+                self._on_peer_lost(ev.node)
+            case Tick():
+                pass
+        # Bids for other robots' rounds, statuses and the like change nothing we decide on.
+        if self.started and (not isinstance(ev, PeerMessage)
+                             or before != (self.b.version, self._local)):
+            self._decide()
+        return self._out
+
+    def _emit(self, body: Body) -> None:
+        self._out.append(Publish(body))
+
+    # ================================================================== event handlers
+    def _on_start(self, ev: Start) -> None:
+        self.started = True
+        for snap in ev.snapshots:
+            self._merge_snapshot(snap)
+
+    def _on_body(self, ev: BodyUpdate) -> None:
+        bd = self.body
+        bd.x, bd.y, bd.battery, bd.moving, bd.carrying, bd.stopped = (
+            ev.x, ev.y, ev.battery, ev.moving, ev.carrying, ev.stopped)
+        for c in self._my_coalitions():
+            ctl = self.controllers.get(c.auction_id)
+            if ctl is None or c.auction_id in self.queued:
+                continue
+            was_ready = ctl.ready
+            for cmd in ctl.on_body(bd):
+                self._emit(cmd)
+            if ctl.ready and not was_ready:
+                self._announce_ready(c)
+
+    def _on_world(self, ev: TaskEvent, at: float) -> None:
+        if ev.task not in self.b.tasks:
+            return
+        ts = self.b.tasks[ev.task]
+        self.b.world_time = max(self.b.world_time, at)
+        self._apply_world(ev, ts, at)
+        if self._deferred:  # calls for bids that waited for this world news
+            self._answer_deferred()
+
+    def _apply_world(self, ev: TaskEvent, ts, at: float) -> None:
+        if ev.state == "achieved":
+            if self.b.mark_achieved(ev.task, at):
+                self.cls.touch_achieved(ev.task)
+                self._task_finished(ev.task)
+        elif ev.state == "started":
+            if ts.started_at < 0:
+                ts.started_at = at
+                self.b.version += 1
+            ts.world_robots = ev.robots
+        elif ev.state == "blocked" and ev.reqno > 0:
+            if ev.reqno > ts.reqno_hint:
+                ts.reqno_hint = ev.reqno
+                c = self.b.live_coalition(ev.task)
+                if c is not None and not c.complete(self._required(ev.task)):
+                    c.move("short", self.now)
+                self.b.version += 1
+
+    def _on_message(self, sender: str, body: Body) -> None:
+        match body:
+            case Status():
+                self.b.update_peer(body, self.now)
+            case Auction():
+                self._on_auction(sender, body)
+            case Bid():
+                if self.round and self.round.auction_id == body.auction_id:
+                    self.round.record_bid(sender, body.cost)
+                    self._local += 1
+            case NoBid():
+                if self.round and self.round.auction_id == body.auction_id:
+                    self.round.record_no_bid(sender)
+                    self._local += 1
+            case Award():
+                self._apply_award(sender, body)
+            case Join():
+                self._on_join(sender, body)
+            case Leave():
+                self._on_leave(sender, body)
+            case Intent():
+                pass  # announced before the matching single-member Award
+            case _:
+                pass
+
+    def _on_peer_lost(self, node: str) -> None:
+        if not self.b.peer_lost(node):
+            return
+        for c in list(self.b.coalitions.values()):
+            if c.live and node in c.members:
+                self._remove_member(c, node)
+        for task in list(self.b.auctions):
+            for aid, oa in list(self.b.auctions[task].items()):
+                if oa.auctioneer == node:
+                    self.b.drop_auction(task, aid)
+                    self.cls.touch(task)
+                    if self.pending and self.pending[1] == aid:
+                        self.pending = None
+        self._reclassify_all()
+
+    # ================================================================== auctions (bidder)
+    def _on_auction(self, sender: str, a: Auction) -> None:
+        if a.task not in self.b.tasks:
+            return
+        if a.cancel:
+            self.b.drop_auction(a.task, a.auction_id)
+            self.cls.touch(a.task)
+            if self.pending and self.pending[1] == a.auction_id:
+                self.pending = None
+                if self.b.winning_auction(a.task) is None:  # it failed: do not retry at once
+                    self.backoff[a.task] = self.now + self.config.retry_backoff
+            return
+        if self.b.achieved(a.task):
+            return
+        oa = self.b.add_auction(a, sender, self.now)
+        self._bases[a.auction_id] = a.basis
+        self.cls.touch(a.task)
+        if self.waiting and self.waiting[0] == a.task:
+            self.waiting = None
+        r = self.round
+        if r is not None and r.task == a.task and not r.recruit:
+            my = self.b.auctions.get(a.task, {}).get(r.auction_id)
+            if my is not None and my.order <= oa.order:
+                return  # ours wins (lower cost, then lower id): theirs will be withdrawn
+            self._cancel_round()
+        if a.basis > self.b.world_time + 1e-9:
+            self._deferred[a.auction_id] = oa  # answer once we know what the auctioneer knew
+            return
+        self._respond(oa)
+
+    def _answer_deferred(self, force: bool = False) -> None:
+        for aid, oa in list(self._deferred.items()):
+            live = self.b.auctions.get(oa.task, {}).get(aid) is oa
+            if not live:
+                del self._deferred[aid]
+            elif force or self.now >= oa.deadline or self._basis(aid) <= self.b.world_time + 1e-9:
+                del self._deferred[aid]
+                self._respond(oa)
+
+    def _basis(self, aid: str) -> float:
+        return self._bases.get(aid, 0.0)
+
+    def _respond(self, oa: OpenAuction) -> None:
+        win = self.b.winning_auction(oa.task)
+        if win is not None and win.auction_id != oa.auction_id:
+            self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason="withdrawn"))
+            return
+        dec = self.strategy.bid(oa, self.now)
+        if dec.bids and self.round is not None and self.round.task != oa.task:
+            if not self._grr_prefers(oa.task, self.round.task):
+                dec = replace(dec, role=-1, reason="busy")
+            else:
+                self._cancel_round()
+        if dec.bids and self.pending is not None and self.pending[1] != oa.auction_id:
+            dec = replace(dec, role=-1, reason="busy")
+        if dec.bids:
+            self._emit(Bid(task=oa.task, auction_id=oa.auction_id, role=dec.role,
+                           cost=min(dec.cost, 1e8)))
+            self.pending = (oa.task, oa.auction_id,
+                            max(oa.deadline, self.now) + self.config.award_timeout)
+        else:
+            self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason=dec.reason or "other"))
+
+    def _grr_prefers(self, other: str, mine: str) -> bool:
+        """Greatest Resource Requirement first between auctions for different tasks."""
+        return self._reqno(other) > self._reqno(mine)
+
+    # ================================================================== auctions (auctioneer)
+    def _open(self, task_id: str, recruit_for: Coalition | None = None) -> None:
+        task = self.b.tasks[task_id].task
+        rt = self.mission.robot_type(self.me)
+        free_at, pos = self.view.my_free_at(self.now)
+        cost = min(task_cost(self.mission, rt, pos, free_at, self.now, task), 1e8)
+        self._seq += 1
+        aid = f"{task_id}.{self.me}.{self._seq}"
+        if recruit_for is not None:
+            roles, role_map = missing_roles(task, recruit_for.missing(self._required(task_id)))
+        else:
+            roles, role_map = self._roles(task_id), tuple(range(len(task.roles)))
+        can_fill = any(rt.has_all(r.caps) for r in roles)
+        if recruit_for is None and task.reqno == 1 and can_fill and self._reqno(task_id) == 1:
+            # Algorithm 3: "directly begin execution" when one robot suffices.
+            self._emit(Intent(task=task_id, cost=cost))
+            award = Award(task=task_id, auction_id=aid, members=(Member(robot=self.me, role=0, cost=cost),))
+            self._emit(award)
+            self._apply_award(self.me, award)
+            return
+        deadline = self.now + self.config.auction_timeout
+        a = Auction(task=task_id, auction_id=aid, roles=roles, deadline=deadline, cost=cost,
+                    basis=self.b.world_time)
+        self._out.append(Listen(task_id, True))
+        self._emit(a)
+        self.b.add_auction(a, self.me, self.now)
+        self.cls.touch(task_id)
+        members = set(recruit_for.members) if recruit_for else set()
+        expected = suitable_robots(self.mission, roles, self.b.alive) - {self.me} - members
+        self.round = Round(task_id, aid, roles, role_map, deadline, expected,
+                           recruit=recruit_for is not None)
+        if can_fill and recruit_for is None:
+            self.round.record_bid(self.me, cost)
+        self.waiting = None
+        if self.round.complete(self.b.alive):
+            self._close_round()
+
+    def _cancel_round(self) -> None:
+        r = self.round
+        if r is None:
+            return
+        self.round = None
+        self._out.append(Listen(r.task, False))
+        self._emit(Auction(task=r.task, auction_id=r.auction_id, roles=r.roles,
+                           deadline=r.deadline, cost=0.0, cancel=True))
+        self.b.drop_auction(r.task, r.auction_id)
+        self.cls.touch(r.task)
+
+    def _close_round(self) -> None:
+        r = self.round
+        assert r is not None
+        chosen = r.award(self.mission, self.b.alive)
+        if chosen is None or self.b.achieved(r.task):
+            self._cancel_round()
+            self.backoff[r.task] = self.now + self.config.retry_backoff
+            return
+        self.round = None
+        self._out.append(Listen(r.task, False))
+        if r.recruit:
+            c = self.b.live_coalition(r.task)
+            if c is None:
+                self._cancel_round()
+                return
+            old = [Member(robot=rb, role=role, cost=c.costs.get(rb, 0.0)) for rb, role in c.members.items()]
+            chosen = sorted(old + chosen, key=lambda mb: robot_sort_key(mb.robot))
+        award = Award(task=r.task, auction_id=r.auction_id, members=tuple(chosen))
+        self._emit(award)
+        self._apply_award(self.me, award)
+
+    # ================================================================== coalitions
+    def _apply_award(self, sender: str, aw: Award) -> None:
+        if aw.task not in self.b.tasks or self.b.achieved(aw.task):
+            return
+        self.b.drop_auction(aw.task, aw.auction_id)
+        if self.pending and self.pending[1] == aw.auction_id:
+            self.pending = None
+        members = {m.robot: m.role for m in aw.members if m.robot in self.b.alive}
+        costs = {m.robot: m.cost for m in aw.members}
+        existing = self.b.live_coalition(aw.task)
+        if existing is not None and sender in existing.members:  # recruits for a coalition
+            for rb, role in members.items():
+                if rb not in existing.members:
+                    existing.members[rb] = role
+                    existing.costs[rb] = costs.get(rb, 0.0)
+            if existing.state == "short" and existing.complete(self._required(aw.task)):
+                existing.move("assembling", self.now)
+            c = existing
+        else:
+            c = Coalition(aw.task, aw.auction_id, leader=sender, members=members, costs=costs,
+                          since=self.now, formed_at=self.now)
+            self.b.coalitions[aw.auction_id] = c
+            if existing is not None:
+                loser = c if coalition_order(c) > coalition_order(existing) else existing
+                self._disband(loser, reason="withdrawn", announce=self.me in loser.members)
+                if loser is c:
+                    self.cls.touch(aw.task)
+                    return
+        self.b.version += 1
+        self.cls.touch(aw.task)
+        if self.me in c.members and c.auction_id not in self.controllers:
+            self._join(c)
+        for early_sender, msg in self._early.pop(c.auction_id, []):
+            if isinstance(msg, Join):
+                self._on_join(early_sender, msg)
+            else:
+                self._on_leave(early_sender, msg)
+        self._maybe_start(c)
+
+    def _join(self, c: Coalition) -> None:
+        others = [o for o in self._my_coalitions() if o is not c]
+        if others:
+            cur = others[0]
+            if cur.state == "executing" and len(others) == 1 and self._reqno(c.task) >= 1 \
+                    and self.strategy.name == "dptss" and not self.queued:
+                self.queued.append(c.auction_id)  # my next task, after the current one
+            else:
+                self._emit(Leave(task=c.task, auction_id=c.auction_id, reason="declined"))
+                self._remove_member(c, self.me)
+                return
+        task = self.b.tasks[c.task].task
+        ctl = Controller(self.mission, self.me, task)
+        self.controllers[c.auction_id] = ctl
+        c.joined.add(self.me)
+        if c.auction_id not in self.queued:
+            for cmd in ctl.begin(self.body):
+                self._emit(cmd)
+        if c.state == "awarded":
+            c.move("assembling", self.now)
+        ready = ctl.ready and c.auction_id not in self.queued
+        if ready:
+            c.ready.add(self.me)
+        self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me],
+                        ready=ready))
+
+    def _announce_ready(self, c: Coalition) -> None:
+        c.ready.add(self.me)
+        self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me], ready=True))
+        self._maybe_start(c)
+
+    def _on_join(self, sender: str, j: Join) -> None:
+        c = self.b.coalitions.get(j.auction_id)
+        if c is None:  # overtook its award (another sender, another path): replay it later
+            self._early.setdefault(j.auction_id, []).append((sender, j))
+            return
+        if not c.live or sender not in c.members:
+            return
+        c.joined.add(sender)
+        if j.ready:
+            c.ready.add(sender)
+        if c.state == "awarded":
+            c.move("assembling", self.now)
+        self._maybe_start(c)
+
+    def _maybe_start(self, c: Coalition) -> None:
+        """Synchronised start: the task begins once every role is filled and present."""
+        if not c.live:
+            return
+        if c.state != "executing" and c.complete(self._required(c.task)) and c.all_ready():
+            c.move("executing", self.now)
+            self.b.version += 1
+        if c.state == "executing" and self.me in c.members:
+            ctl = self.controllers.get(c.auction_id)
+            if ctl is not None and ctl.phase == "ready" and c.auction_id not in self.queued:
+                for cmd in ctl.start(self.body):
+                    self._emit(cmd)
+
+    def _on_leave(self, sender: str, lv: Leave) -> None:
+        c = self.b.coalitions.get(lv.auction_id)
+        if c is None and lv.auction_id:
+            self._early.setdefault(lv.auction_id, []).append((sender, lv))
+            return
+        if c is None or not c.live:
+            return
+        if lv.reason in ("disband", "timeout") and sender == c.leader:
+            if lv.reason == "timeout":
+                self.b.tasks[c.task].penalized.update(c.members)
+            self._disband(c, reason=lv.reason, announce=False)
+        elif sender in c.members:
+            self._remove_member(c, sender)
+
+    def _remove_member(self, c: Coalition, robot: str) -> None:
+        c.remove(robot)
+        if robot == self.me:
+            self._drop_controller(c)
+        if not c.members:
+            c.move("disbanded", self.now)
+        else:
+            if c.leader not in c.members:
+                c.leader = min(c.members, key=robot_sort_key)
+            if not c.complete(self._required(c.task)):
+                c.move("short", self.now)
+        self.b.version += 1
+        self.cls.touch(c.task)
+
+    def _disband(self, c: Coalition, reason: str, announce: bool) -> None:
+        if announce:
+            self._emit(Leave(task=c.task, auction_id=c.auction_id, reason=reason))
+        if self.me in c.members:
+            self._drop_controller(c)
+        c.move("disbanded", self.now)
+        self.b.version += 1
+        if reason in ("disband", "timeout") and self.b.live_coalition(c.task) is None:
+            ts = self.b.tasks[c.task]  # given up: the task is free to be planned again
+            ts.started_at, ts.world_robots = -1.0, ()
+        self.cls.touch(c.task)
+
+    def _drop_controller(self, c: Coalition) -> None:
+        ctl = self.controllers.pop(c.auction_id, None)
+        if c.auction_id in self.queued:
+            self.queued.remove(c.auction_id)
+        elif ctl is not None:
+            for cmd in ctl.stop():
+                self._emit(cmd)
+
+    def _task_finished(self, task_id: str) -> None:
+        for aid in [a for a, ctl in self.controllers.items() if ctl.task.id == task_id]:
+            self.controllers.pop(aid, None)
+            if aid in self.queued:
+                self.queued.remove(aid)
+        if self.round and self.round.task == task_id:
+            self._cancel_round()
+        if self.pending and self.pending[0] == task_id:
+            self.pending = None
+        if self.queued and not any(c.state == "executing" for c in self._my_coalitions()
+                                   if c.auction_id not in self.queued):
+            aid = self.queued.pop(0)
+            c = self.b.coalitions.get(aid)
+            ctl = self.controllers.get(aid)
+            if c is not None and c.live and ctl is not None:
+                for cmd in ctl.begin(self.body):
+                    self._emit(cmd)
+                if ctl.ready:
+                    self._announce_ready(c)
+
+    def _my_coalitions(self) -> list[Coalition]:
+        return sorted(self.b.commitments(self.me), key=lambda c: (c.formed_at, c.auction_id))
+
+    # ================================================================== decisions
+    def _decide(self) -> None:
+        self.decisions += 1
+        now = self.now
+        if self.round is not None and (now >= self.round.deadline
+                                       or self.round.complete(self.b.alive)):
+            self._close_round()
+        if self.pending is not None and now >= self.pending[2]:
+            self.pending = None
+        if self._deferred:
+            self._answer_deferred()
+        self._lead_coalitions()
+        if not self._my_coalitions() and self.round is None and self.pending is None:
+            self._select()
+        self._status()
+        self._request_wakeup()
+
+    def _select(self) -> None:
+        now = self.now
+        sel = self.strategy.select(now)
+        if sel is None or self.backoff.get(sel.task, -math.inf) > now:
+            self.waiting = None
+            return
+        if self.b.winning_auction(sel.task) is not None or \
+                self.b.live_coalition(sel.task) is not None:
+            return  # someone leads it already; we answered (or will answer) its call
+        if sel.lead:
+            self._open(sel.task)
+        elif self.waiting is None or self.waiting[0] != sel.task:
+            self.waiting = (sel.task, now + self.config.lead_grace)
+        elif now >= self.waiting[1]:
+            self._open(sel.task)  # the designated lead stayed silent: take the lead
+
+    def _lead_coalitions(self) -> None:
+        """As leader: recruit for a short coalition, disband it after the bounded wait, and
+        redistribute a task over its time limit (file 002)."""
+        now = self.now
+        for c in list(self._my_coalitions()):
+            if c.leader != self.me:
+                continue
+            task = self.b.tasks[c.task].task
+            if c.state == "short":
+                if now - c.short_since >= self.config.recruit_timeout:
+                    self._disband(c, reason="disband", announce=True)
+                elif self.round is None and self.backoff.get(c.task, -math.inf) <= now:
+                    self._open(c.task, recruit_for=c)
+            elif (c.state == "executing" and task.time_limit is not None
+                  and c.started_at >= 0 and now - c.started_at > task.time_limit):
+                self.b.tasks[c.task].penalized.update(c.members)
+                self._disband(c, reason="timeout", announce=True)
+
+    # ================================================================== helpers
+    def _roles(self, task_id: str) -> tuple[Role, ...]:
+        task = self.b.tasks[task_id].task
+        roles = list(task.roles)
+        extra = self.b.tasks[task_id].reqno_hint - task.reqno
+        if extra > 0:  # the world found the box heavier than planned: more of the first role
+            roles[0] = Role(caps=roles[0].caps, count=roles[0].count + extra)
+        return tuple(roles)
+
+    def _required(self, task_id: str) -> list[int]:
+        return [r.count for r in self._roles(task_id)]
+
+    def _reqno(self, task_id: str) -> int:
+        return sum(self._required(task_id))
+
+    def _reclassify_all(self) -> None:
+        for t in self.b.tasks:
+            self.cls.touch(t)
+
+    def _state(self) -> tuple[str, str, int]:
+        mine = self._my_coalitions()
+        if mine:
+            c = mine[0]
+            ctl = self.controllers.get(c.auction_id)
+            working = c.state == "executing" and ctl is not None and ctl.phase == "work"
+            state = "executing" if working else ("travelling" if ctl and not ctl.ready
+                                                 else "forming")
+            return state, c.task, c.members.get(self.me, -1)
+        if self.round is not None:
+            return "auctioning", self.round.task, -1
+        if self.pending is not None:
+            return "bidding", self.pending[0], -1
+        if self.body.stopped:
+            return "stopped", "", -1
+        return "idle", "", -1
+
+    def _status(self) -> None:
+        state, task, role = self._state()
+        sig = (state, task, role)
+        period = self.config.status_period
+        due = period > 0 and self.now >= self._next_status
+        if sig == self._status_sig and not due:
+            return
+        self._status_sig = sig
+        if period > 0:
+            self._next_status = self.now + period
+        self._emit(self.status())
+
+    def status(self) -> Status:
+        state, task, role = self._state()
+        return Status(robot=self.me, x=self.body.x, y=self.body.y, theta=0.0,
+                      battery=max(0.0, self.body.battery), state=state, task=task, role=role,
+                      strategy=self.strategy.name,
+                      auction_id=self.round.auction_id if self.round else "",
+                      achieved=sum(1 for s in self.b.tasks.values() if s.achieved))
+
+    def _request_wakeup(self) -> None:
+        now = self.now
+        times = list(self.strategy.wakeups(now)) if self.started else []
+        if self.round is not None:
+            times.append(self.round.deadline)
+        if self.pending is not None:
+            times.append(self.pending[2])
+        if self.waiting is not None:
+            times.append(self.waiting[1])
+        times += [oa.deadline for oa in self._deferred.values()]
+        if self.config.status_period > 0:
+            times.append(self._next_status)
+        times += [t for t in self.backoff.values() if t > now]
+        for c in self._my_coalitions():
+            if c.leader == self.me and c.state == "short":
+                times.append(c.short_since + self.config.recruit_timeout)
+            tl = self.b.tasks[c.task].task.time_limit
+            if c.leader == self.me and c.state == "executing" and tl is not None:
+                times.append(c.started_at + tl + 1e-3)
+        future = [t for t in times if t > now + 1e-9]
+        if not future:
+            return
+        at = min(future)
+        if at < self._wake_at or self._wake_at <= now:
+            self._wake_at = at
+            self._out.append(WakeUp(at))
+
+    # ================================================================== snapshots
+    def snapshot(self) -> Snapshot:
+        """This robot's beliefs, for a restarted peer (`get snapshot/*`)."""
+        tasks = []
+        for tid, ts in self.b.tasks.items():
+            c = self.b.live_coalition(tid)
+            state = "achieved" if ts.achieved else (c.state if c else "free")
+            coalition = tuple(Member(robot=r, role=role, cost=min(c.costs.get(r, 0.0), 1e8))
+                              for r, role in sorted(c.members.items())) if c else ()
+            tasks.append(TaskBelief(task=tid, state=state, auction_id=c.auction_id if c else "",
+                                    coalition=coalition,
+                                    start=max(-1.0, ts.started_at),
+                                    end=max(-1.0, ts.achieved_at),
+                                    reqno=max(0, ts.reqno_hint)))
+        return Snapshot(node=self.me, role="agent", time=max(0.0, self.now), tasks=tuple(tasks),
+                        alive=tuple(sorted(self.b.alive)), status=(self.status(),))
+
+    def _merge_snapshot(self, snap: Snapshot) -> None:
+        for tb in snap.tasks:
+            if tb.task not in self.b.tasks:
+                continue
+            ts = self.b.tasks[tb.task]
+            if tb.state == "achieved":
+                if self.b.mark_achieved(tb.task, tb.end if tb.end >= 0 else self.now):
+                    self.cls.touch_achieved(tb.task)
+                continue
+            if tb.start >= 0 and ts.started_at < 0:
+                ts.started_at = tb.start
+            members = {m.robot: m.role for m in tb.coalition if m.robot != self.me}
+            if tb.auction_id and members and tb.auction_id not in self.b.coalitions \
+                    and self.b.live_coalition(tb.task) is None and snap.role == "agent":
+                state = tb.state if tb.state in ("assembling", "executing", "short") else \
+                    "assembling"
+                c = Coalition(tb.task, tb.auction_id, leader=min(members, key=robot_sort_key),
+                              members=members, costs={m.robot: m.cost for m in tb.coalition},
+                              formed_at=self.now, since=self.now)
+                c.state = state
+                self.b.coalitions[tb.auction_id] = c
+                self.cls.touch(tb.task)
+        for st in snap.status:
+            self.b.update_peer(st, self.now)

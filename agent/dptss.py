@@ -1,0 +1,311 @@
+"""DPTSS: the Dynamic Priority-based Task Selection Scheme of file 000 (§IV-B, Algorithms 1–3).
+
+On every relevant change the robot classifies the tasks (agent.classify), builds its critical
+list (P = required / suitable alive > 0.5), builds its rough schedule from a look-ahead of the
+whole mission (agent.lookahead: the estimated start and completion times Algorithm 1 orders by),
+checks its consumable capacity against its critical tasks (Algorithm 2) and selects (Algorithm 3):
+continue its current task, open an auction for the top active task of its schedule (or join the
+one its designated lead opens), join a coalition being formed, or stay idle.
+
+Consistent tie-breaking keeps robots with the same beliefs in agreement: the look-ahead is a
+deterministic function of shared beliefs, robots are matched to the tasks due now in schedule
+order by robot id, and the lowest-id member of a task's coalition-to-be leads its auction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .beliefs import OpenAuction
+from .classify import critical_list
+from .coalition import robot_sort_key
+from .costs import SWITCH_PENALTY, energy_cost, task_cost
+from .lookahead import Plan, fixed_tasks, make_plan
+from .strategy import BidDecision, Selection, Strategy
+
+DUE_EPS = 1e-6
+
+# Matching tasks due now to free robots is a pure function of (plan, time, free robots, owned
+# tasks): robots with the same beliefs share the result.
+_assign_memo: dict[tuple, "Assignment"] = {}
+
+
+@dataclass(frozen=True)
+class Assignment:
+    """Who does what right now, derived from the plan: task -> ((robot, role), ...)."""
+
+    tasks: dict[str, tuple[tuple[str, int], ...]]
+
+    def task_of(self, robot: str) -> tuple[str, int] | None:
+        for tid, members in self.tasks.items():
+            for r, role in members:
+                if r == robot:
+                    return tid, role
+        return None
+
+    def lead_of(self, task: str) -> str:
+        return min((r for r, _ in self.tasks[task]), key=robot_sort_key)
+
+
+class Dptss(Strategy):
+    name = "dptss"
+
+    def __init__(self, view):
+        super().__init__(view)
+        self.plan: Plan | None = None
+        self.plan_fixed: dict[str, float] = {}
+        self.replans = 0
+        self._assign_key: tuple | None = None
+        self._holds_key: tuple | None = None
+        self._assign: Assignment | None = None
+
+    # ------------------------------------------------------------------ the rough schedule
+    def current_plan(self, now: float) -> Plan:
+        """The look-ahead, recomputed only when reality departed from it (or on first use).
+
+        A re-plan starts from a time every robot agrees on: the moment the deviation became
+        certain (a world time stamp, or a planned time plus the tolerance), never later than the
+        newest world stamp seen; so robots with the same world facts make the same plan.
+        """
+        b = self.view.beliefs
+        key = (round(now, 9), b.version, len(b.alive))
+        if self.plan is not None and key == self._holds_key:
+            return self.plan
+        dev = None if self.plan is None else self._deviation(now)
+        if self.plan is None or dev is not None:
+            first = self.plan is None
+            passes = self.view.config.initial_passes if first else self.view.config.repair_passes
+            t0 = max(b.world_time, dev if dev is not None else now)
+            t0 = min(t0, now)
+            self.plan = make_plan(b, self.view.classifier, t0, passes)
+            self.plan_fixed = {f.task: f.end for f in fixed_tasks(b, t0)}
+            self.replans += 0 if first else 1
+        self._holds_key = key
+        return self.plan
+
+    def _deviation(self, now: float) -> float | None:
+        """When reality departed from the plan by more than the tolerance, or None."""
+        b, p, tol = self.view.beliefs, self.plan, self.view.config.plan_tolerance
+        assert p is not None
+        if p.alive != frozenset(b.alive):
+            return now
+        for tid, end in self.plan_fixed.items():
+            ts = b.tasks[tid]
+            if ts.achieved:
+                if abs(ts.achieved_at - end) > tol:
+                    return ts.achieved_at
+            elif ts.started_at < 0:  # its coalition gave it up
+                return now
+            elif now > end + tol:
+                return end + tol
+        for tid, pt in p.tasks.items():
+            ts = b.tasks[tid]
+            if ts.achieved:
+                if abs(ts.achieved_at - pt.finish) > tol:
+                    return ts.achieved_at
+            elif ts.started_at >= 0:
+                if abs(ts.started_at - pt.start) > tol:
+                    return ts.started_at
+                if now > pt.finish + tol:
+                    return pt.finish + tol
+            elif now > pt.start + tol:
+                return pt.start + tol
+        for tid, ts in b.tasks.items():  # a start the plan did not foresee
+            if ts.started_at >= 0 and not ts.achieved and tid not in p.tasks \
+                    and tid not in self.plan_fixed:
+                return ts.started_at
+        return None
+
+    def rough_schedule(self, now: float) -> list[str]:
+        """Algorithm 1: this robot's eligible tasks in the look-ahead's topological order
+        (ascending estimated start, then completion); active tasks keyed by that order and cost."""
+        plan = self.current_plan(now)
+        eligible = set(self.view.classifier.eligible())
+        return [t for t in plan.order if t in eligible]
+
+    def assignment(self, now: float) -> Assignment:
+        """The tasks due now matched to the free robots, in schedule order (deterministic)."""
+        plan = self.current_plan(now)
+        b = self.view.beliefs
+        key = (id(plan), round(now, 9), b.version, len(b.alive))
+        if key != self._assign_key or self._assign is None:
+            busy = b.busy_robots()
+            free = tuple(sorted((r for r in b.alive if r not in busy), key=robot_sort_key))
+            owned = tuple(sorted(t for t, s in b.tasks.items()
+                                 if not s.achieved and b.live_coalition(t) is not None))
+            short = tuple(sorted((c.task, tuple(sorted(c.members)))
+                                 for c in b.coalitions.values() if c.state == "short"))
+            shared = (id(plan), round(now, 9), free, owned, short, b.mission.id)
+            hit = _assign_memo.get(shared)
+            if hit is None:
+                hit = self._match(plan, now, free)
+                _assign_memo[shared] = hit
+                if len(_assign_memo) > 4096:
+                    _assign_memo.pop(next(iter(_assign_memo)))
+            self._assign_key, self._assign = key, hit
+        return self._assign
+
+    def _match(self, plan: Plan, now: float, free: tuple[str, ...]) -> Assignment:
+        b, m = self.view.beliefs, self.view.mission
+        pool = list(free)
+        out: dict[str, tuple[tuple[str, int], ...]] = {}
+        for tid, roles in _short_coalition_needs(b, m, pool):  # repairs come first
+            out[tid] = tuple(roles)
+        for tid in plan.order:
+            pt = plan.tasks[tid]
+            ts = b.tasks[tid]
+            if pt.start > now + DUE_EPS and plan.mode == "pool":
+                break
+            if ts.achieved or b.live_coalition(tid) is not None or not b.deps_done(ts.task):
+                continue
+            if plan.mode == "robots":
+                members = [r for r in pt.members if r in pool]
+                if len(members) != len(pt.members):
+                    continue
+                roles = _roles_for(m, ts.task, members)
+                if roles is None:
+                    continue
+            else:
+                roles = _fill(m, ts.task, pool, dict(pt.pools))
+                if roles is None:
+                    continue
+            out[tid] = tuple(roles)
+            for r, _ in roles:
+                pool.remove(r)
+        return Assignment(out)
+
+    # ------------------------------------------------------------------ Algorithm 2 and 3
+    def select(self, now: float) -> Selection | None:
+        v = self.view
+        critical = critical_list(v.beliefs, v.classifier)
+        mine = self.assignment(now).task_of(v.me)
+        if mine is None:
+            return None
+        tid, _ = mine
+        if not self._capacity_allows(tid, critical):
+            return None
+        return Selection(tid, lead=self.assignment(now).lead_of(tid) == v.me)
+
+    def _capacity_allows(self, tid: str, critical: list[tuple[str, float]]) -> bool:
+        """Algorithm 2: keep the battery needed by this robot's critical tasks in reserve."""
+        v = self.view
+        rt = v.mission.robot_type(v.me)
+        crit = [t for t, _ in critical]
+        reserve = v.body.battery
+        for t in crit:
+            reserve -= energy_cost(v.mission, rt, v.body.pos, v.beliefs.tasks[t].task)
+            if reserve < 0:  # not achievable anyway: do not hold anything back
+                reserve = v.body.battery
+                break
+        if tid in crit:
+            return True
+        return reserve - energy_cost(v.mission, rt, v.body.pos, v.beliefs.tasks[tid].task) > 0
+
+    def bid(self, auction: OpenAuction, now: float) -> BidDecision:
+        v = self.view
+        b = v.beliefs
+        task = b.tasks[auction.task].task
+        if auction.task not in v.classifier.suitable:
+            return BidDecision(reason="unsuitable")
+        if v.me in b.tasks[auction.task].penalized:
+            return BidDecision(reason="other")
+        rt = v.mission.robot_type(v.me)
+        free_at, pos = v.my_free_at(now)
+        cost = task_cost(v.mission, rt, pos, free_at, now, task)
+        if v.me in b.busy_robots():
+            return BidDecision(reason="busy")
+        if b.live_coalition(auction.task) is not None:  # recruiting for a coalition in need
+            need = self.assignment(now).task_of(v.me)
+            if need is None or need[0] == auction.task:
+                role = _my_role(v.mission, task, v.me, auction.roles)
+                if role >= 0:
+                    return BidDecision(role, cost)
+            return BidDecision(reason="committed")
+        mine = self.assignment(now).task_of(v.me)
+        if mine is not None and mine[0] == auction.task:
+            return BidDecision(_role_index(task, auction.roles, mine[1]), cost)
+        if mine is None:
+            role = _my_role(v.mission, task, v.me, auction.roles)
+            if role >= 0:  # not needed elsewhere now: help, but let planned robots come first
+                return BidDecision(role, cost + SWITCH_PENALTY)
+        return BidDecision(reason="committed")
+
+    def wakeups(self, now: float) -> list[float]:
+        if self.plan is None:
+            return []
+        out = [pt.start for pt in self.plan.tasks.values() if pt.start > now + DUE_EPS]
+        out += [pt.finish + self.view.config.plan_tolerance * 1.01
+                for pt in self.plan.tasks.values() if pt.finish > now]
+        out += [e + self.view.config.plan_tolerance * 1.01 for e in self.plan_fixed.values()
+                if e > now]
+        return [min(out)] if out else []
+
+
+def _short_coalition_needs(b, m, pool: list[str]) -> list[tuple[str, list[tuple[str, int]]]]:
+    """Free robots matched to the missing roles of coalitions that fell short (removed from
+    `pool`)."""
+    out = []
+    for c in sorted((c for c in b.coalitions.values() if c.state == "short"),
+                    key=lambda c: c.task):
+        task = b.tasks[c.task].task
+        missing = c.missing([r.count for r in task.roles])
+        chosen: list[tuple[str, int]] = []
+        for i, n in enumerate(missing):
+            cands = [r for r in pool if m.robot_type(r).has_all(task.roles[i].caps)][:n]
+            for r in cands:
+                pool.remove(r)
+                chosen.append((r, i))
+        if chosen:
+            out.append((c.task, chosen))
+    return out
+
+
+def _fill(m, task, pool: list[str], pools: dict[str, int]) -> list[tuple[str, int]] | None:
+    """Pick free robots for every role, preferring the robot types the plan counted on."""
+    chosen: list[tuple[str, int]] = []
+    used: set[str] = set()
+    left = dict(pools)
+    for i, role in enumerate(task.roles):
+        cands = [r for r in pool if r not in used and m.robot_type(r).has_all(role.caps)]
+        cands.sort(key=lambda r: (left.get(m.robot_by_id[r].type, 0) <= 0, robot_sort_key(r)))
+        if len(cands) < role.count:
+            return None
+        for r in cands[:role.count]:
+            used.add(r)
+            t = m.robot_by_id[r].type
+            left[t] = left.get(t, 0) - 1
+            chosen.append((r, i))
+    return chosen
+
+
+def _roles_for(m, task, members: list[str]) -> list[tuple[str, int]] | None:
+    """Give each planned member a role it can fill (scarcest roles first)."""
+    left = list(members)
+    out: list[tuple[str, int]] = []
+    for i in sorted(range(len(task.roles)), key=lambda i: sum(
+            m.robot_type(r).has_all(task.roles[i].caps) for r in members)):
+        role = task.roles[i]
+        cands = [r for r in left if m.robot_type(r).has_all(role.caps)][:role.count]
+        if len(cands) < role.count:
+            return None
+        for r in cands:
+            left.remove(r)
+            out.append((r, i))
+    return out
+
+
+def _my_role(m, task, me: str, roles) -> int:
+    rt = m.robot_type(me)
+    for i, role in enumerate(roles):
+        if rt.has_all(role.caps):
+            return i
+    return -1
+
+
+def _role_index(task, roles, task_role: int) -> int:
+    """Map a role index of the task onto the auction's role list (identical unless recruiting)."""
+    want = task.roles[task_role].caps
+    for i, role in enumerate(roles):
+        if tuple(role.caps) == tuple(want):
+            return i
+    return 0

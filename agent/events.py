@@ -1,0 +1,101 @@
+"""What goes into the decision core and what comes out of it (sans-IO, DESIGN.md §2).
+
+The core never reads a clock: every event carries `now` (sim seconds). Its outputs are protocol
+bodies to publish (peer messages and body commands alike) and wake-up requests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from protocol.messages import Body, Snapshot, TaskEvent
+
+
+@dataclass(frozen=True)
+class Start:
+    """The core starts (or restarts) at `now`; `snapshots` are peers' and the world's replies to
+    `get snapshot/*`, empty on a fresh start."""
+
+    now: float
+    snapshots: tuple[Snapshot, ...] = ()
+
+
+@dataclass(frozen=True)
+class BodyUpdate:
+    """The robot's own body as the world reports it."""
+
+    now: float
+    x: float
+    y: float
+    battery: float
+    moving: bool = False  # False once the last goto/inspect target is reached
+    carrying: str = ""
+    stopped: bool = False  # stopped by a fault or an empty battery
+
+
+@dataclass(frozen=True)
+class WorldTask:
+    """A `task/<id>` event from the world; `at` is the world's own time stamp of it (the
+    envelope's sim time), which every robot shares whatever the delivery delay."""
+
+    now: float
+    event: TaskEvent
+    at: float = -1.0
+
+
+@dataclass(frozen=True)
+class PeerMessage:
+    """A protocol message from another node (already validated and sender-checked by the bus)."""
+
+    now: float
+    sender: str
+    body: Body
+
+
+@dataclass(frozen=True)
+class PeerJoined:
+    now: float
+    node: str
+
+
+@dataclass(frozen=True)
+class PeerLost:
+    now: float
+    node: str
+
+
+@dataclass(frozen=True)
+class Tick:
+    """Timer: a wake-up the core asked for, or the runtime's periodic tick."""
+
+    now: float
+
+
+Event = Start | BodyUpdate | WorldTask | PeerMessage | PeerJoined | PeerLost | Tick
+
+
+@dataclass(frozen=True)
+class Publish:
+    """Publish a body (the runtime wraps it in an envelope and picks the key)."""
+
+    body: Body
+
+
+@dataclass(frozen=True)
+class WakeUp:
+    """Ask for a Tick at sim time `at` (at the latest; extra ticks are harmless)."""
+
+    at: float
+
+
+@dataclass(frozen=True)
+class Listen:
+    """Start (on=True) or stop listening to the bids of one task: only an auctioneer needs
+    them, so bids are not broadcast to every robot. The runtime must subscribe before it
+    publishes the actions that follow."""
+
+    task: str
+    on: bool
+
+
+Action = Publish | WakeUp | Listen

@@ -1,0 +1,69 @@
+"""Greedy baseline: the nearest free task, first come first served.
+
+No look-ahead, no critical list: a free robot opens an auction for the active task it can reach
+soonest; a free robot bids for any auction it can serve. The protocol's conflict rules are the
+only coordination.
+"""
+
+from __future__ import annotations
+
+from .beliefs import OpenAuction
+from .classify import can_fill
+from .coalition import robot_sort_key
+from .costs import reach_time
+from .dptss import _my_role
+from .strategy import BidDecision, Selection, Strategy
+
+
+class Greedy(Strategy):
+    name = "greedy"
+
+    def select(self, now: float) -> Selection | None:
+        v = self.view
+        tid = self._choice(v.me, v.body.pos, now)
+        if tid is None:
+            return None
+        # Consistent tie-breaking: of the free robots whose own greedy choice is this task, the
+        # lowest id leads its auction; the others wait for its call instead of flooding the team.
+        busy = v.beliefs.busy_robots()
+        same = [r for r in v.beliefs.alive if r not in busy and r != v.me
+                and self._choice(r, v.beliefs.peers[r].pos, now) == tid]
+        return Selection(tid, lead=all(robot_sort_key(v.me) < robot_sort_key(r) for r in same))
+
+    def _choice(self, robot: str, pos, now: float) -> str | None:
+        """The active task `robot` can reach soonest (ties: lower task id), among those the free
+        robots could staff right now."""
+        v = self.view
+        rt = v.mission.robot_type(robot)
+        busy = v.beliefs.busy_robots()
+        free = sorted(r for r in v.beliefs.alive if r not in busy)
+        best: tuple[float, str] | None = None
+        for tid in v.classifier.of("active") if robot == v.me else self._active_any():
+            task = v.beliefs.tasks[tid].task
+            if robot in v.beliefs.tasks[tid].penalized or \
+                    not any(rt.has_all(r.caps) for r in task.roles) or \
+                    not can_fill(v.mission, task, free):
+                continue
+            c = reach_time(v.mission, rt, pos, now, now, task)
+            if best is None or (c, tid) < best:
+                best = (c, tid)
+        return best[1] if best else None
+
+    def _active_any(self) -> list[str]:
+        """Active tasks whoever could take them (not only this robot's suitable ones)."""
+        b = self.view.beliefs
+        return [t for t, s in b.tasks.items() if not s.achieved and not b.in_execution(t)
+                and b.deps_done(s.task) and self.view.classifier.executable(t)]
+
+    def bid(self, auction: OpenAuction, now: float) -> BidDecision:
+        v = self.view
+        task = v.beliefs.tasks[auction.task].task
+        if auction.task not in v.classifier.suitable:
+            return BidDecision(reason="unsuitable")
+        if v.me in v.beliefs.busy_robots():
+            return BidDecision(reason="busy")
+        role = _my_role(v.mission, task, v.me, auction.roles)
+        if role < 0:
+            return BidDecision(reason="unsuitable")
+        rt = v.mission.robot_type(v.me)
+        return BidDecision(role, reach_time(v.mission, rt, v.body.pos, now, now, task))

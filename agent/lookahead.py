@@ -1,0 +1,326 @@
+"""The look-ahead that gives a DPTSS rough schedule its estimated start and completion times.
+
+File 000 orders a robot's rough schedule by estimated task completion times but leaves the
+estimator open ("computationally cheap methods"). We estimate them by scheduling every eligible
+task of the mission from the robot's current beliefs:
+
+- `pool` mode (zero-travel missions, robots of one type interchangeable): a serial schedule over
+  robot pools with forward-backward improvement (agent.sgs);
+- `robots` mode (missions with travel): a list schedule that picks, per role, the robots that can
+  reach the task first, from their current (or current task's end) position and time.
+
+The inputs are only shared, physical beliefs (achievements and starts with the world's
+timestamps, coalitions, robots alive), and the random seed derives from them, so robots that
+believe the same things compute the same schedule. Results are memoised on those inputs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import random
+from collections import OrderedDict
+from dataclasses import dataclass
+
+from missions.model import Mission, Point, Task
+
+from .beliefs import Beliefs
+from .classify import Classifier
+from .coalition import robot_sort_key
+from .costs import execution_time, travel_time
+from .sgs import Job, Problem, critical_path_bound, improve
+
+MEMO_SIZE = 512
+
+
+@dataclass(frozen=True)
+class PlannedTask:
+    task: str
+    start: float
+    finish: float
+    members: tuple[str, ...] = ()  # robots mode: the robots that would do it
+    pools: tuple[tuple[str, int], ...] = ()  # pool mode: robots needed per type
+
+
+@dataclass(frozen=True)
+class Plan:
+    made_at: float
+    mode: str  # "pool" | "robots"
+    tasks: dict[str, PlannedTask]
+    makespan: float
+    order: tuple[str, ...]  # rough schedule: ascending estimated start, then completion
+    alive: frozenset[str]
+
+    def rank(self, task_id: str) -> int:
+        try:
+            return self.order.index(task_id)
+        except ValueError:
+            return len(self.order)
+
+
+@dataclass(frozen=True)
+class FixedTask:
+    """A task a coalition owns: it keeps its robots until its estimated end."""
+
+    task: str
+    end: float
+    members: tuple[str, ...]
+
+
+_memo: OrderedDict[tuple, Plan] = OrderedDict()
+
+
+def estimated_end(b: Beliefs, task_id: str, members: tuple[str, ...], now: float) -> float:
+    """When a task in execution should end. Past its nominal end, assume a tenth more."""
+    ts = b.tasks[task_id]
+    m = b.mission
+    speed = min((m.robot_type(r).speed for r in members), default=1.0)
+    dur = execution_time(m, ts.task, speed)
+    if ts.started_at < 0:
+        return now + dur
+    end = ts.started_at + dur
+    return end if end > now + 1e-9 else now + max(0.1 * dur, 0.05)
+
+
+def fixed_tasks(b: Beliefs, now: float) -> list[FixedTask]:
+    """Tasks the world reports started and not yet achieved: they keep their robots until their
+    estimated end. Only world facts (shared by every robot) decide what is fixed."""
+    out = []
+    for tid, ts in b.tasks.items():
+        if ts.achieved or ts.started_at < 0:
+            continue
+        members = tuple(sorted((r for r in ts.world_robots if r in b.alive), key=robot_sort_key))
+        out.append(FixedTask(tid, estimated_end(b, tid, members, now), members))
+    return out
+
+
+def plan_inputs(b: Beliefs, cls: Classifier, t0: float) -> tuple:
+    """The shared beliefs a plan depends on (memo key and seed source)."""
+    achieved = tuple(sorted(t for t, s in b.tasks.items() if s.achieved))
+    fixed = tuple(sorted((f.task, round(f.end, 6), f.members) for f in fixed_tasks(b, t0)))
+    free = tuple(sorted(t for t in cls.eligible_for_plan()))
+    alive = tuple(sorted(b.alive))
+    return (b.mission.id, round(t0, 6), achieved, fixed, free, alive)
+
+
+def make_plan(b: Beliefs, cls: Classifier, t0: float, passes: int) -> Plan:
+    key = plan_inputs(b, cls, t0) + (passes,)
+    hit = _memo.get(key)
+    if hit is not None:
+        _memo.move_to_end(key)
+        return hit
+    seed = int.from_bytes(hashlib.blake2b(repr(key).encode(), digest_size=8).digest(), "big")
+    if b.mission.zero_travel:
+        plan = _pool_plan(b, cls, t0, passes, seed)
+    else:
+        plan = _robot_plan(b, cls, t0, passes, seed)
+    _memo[key] = plan
+    if len(_memo) > MEMO_SIZE:
+        _memo.popitem(last=False)
+    return plan
+
+
+# ------------------------------------------------------------------------------- pool mode
+
+
+def _pool_demand(m: Mission, task: Task, caps: dict[str, int]) -> list[tuple[str, int]]:
+    """Robots needed per type: each role draws on the types that can fill it, largest first."""
+    need: dict[str, int] = {}
+    left = dict(caps)
+    for role in task.roles:
+        n = role.count
+        types = sorted((t for t, rt in m.robot_types.items() if rt.has_all(role.caps)),
+                       key=lambda t: (-left.get(t, 0), t))
+        for t in types:
+            take = min(n, left.get(t, 0))
+            if take > 0:
+                need[t] = need.get(t, 0) + take
+                left[t] -= take
+                n -= take
+            if n == 0:
+                break
+        if n > 0:  # not fillable from the alive pools: let the SGS report it infeasible
+            t = types[0] if types else next(iter(caps))
+            need[t] = need.get(t, 0) + n
+    return sorted(need.items())
+
+
+def _pool_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int) -> Plan:
+    m = b.mission
+    types = sorted(m.robot_types)
+    pool_of = {t: i for i, t in enumerate(types)}
+    caps_by_type = {t: 0 for t in types}
+    for r in b.alive:
+        caps_by_type[m.robot_by_id[r].type] += 1
+    fixed = fixed_tasks(b, t0)
+    fixed_end = {f.task: f.end for f in fixed}
+    res = []
+    for f in fixed:  # a started task holds what its roles need (not which robots)
+        need = _pool_demand(m, b.tasks[f.task].task, caps_by_type)
+        res.append((t0, f.end, tuple(sorted((pool_of[t], n) for t, n in need))))
+    ids = sorted(cls.eligible_for_plan())
+    index = {t: i for i, t in enumerate(ids)}
+    jobs = []
+    pools_of_task = {}
+    for tid in ids:
+        task = b.tasks[tid].task
+        need = _pool_demand(m, task, caps_by_type)
+        pools_of_task[tid] = tuple(need)
+        release = t0
+        if task.window is not None:
+            release = max(release, task.window[0])
+        preds = []
+        for d in task.deps:
+            if d in index:
+                preds.append(index[d])
+            elif d in fixed_end:
+                release = max(release, fixed_end[d])
+        jobs.append(Job(execution_time(m, task, 1.0), tuple((pool_of[t], n) for t, n in need),
+                        tuple(preds), release))
+    prob = Problem(tuple(jobs), tuple(caps_by_type[t] for t in types), t0, tuple(res))
+    starts, ms = improve(prob, passes, seed, lower_bound=critical_path_bound(prob))
+    planned = {tid: PlannedTask(tid, starts[i], starts[i] + jobs[i].dur, (), pools_of_task[tid])
+               for tid, i in index.items()}
+    order = tuple(sorted(planned, key=lambda t: (planned[t].start, planned[t].finish, t)))
+    return Plan(t0, "pool", planned, ms, order, frozenset(b.alive))
+
+
+# ------------------------------------------------------------------------------ robots mode
+
+
+@dataclass
+class _Slot:
+    robot: str
+    free_at: float
+    pos: Point
+
+
+def _robot_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int) -> Plan:
+    m = b.mission
+    ids = sorted(cls.eligible_for_plan())
+    tasks = {t: b.tasks[t].task for t in ids}
+    base = _base_slots(b, t0)
+    fixed_end = {f.task: f.end for f in fixed_tasks(b, t0)}
+    prio = _latest_finish(m, tasks, fixed_end, t0)
+    rng = random.Random(seed)
+    best: tuple[float, float, dict[str, PlannedTask]] | None = None
+    for p in range(max(1, min(passes, 12)) if ids else 1):
+        order = _activity_order(tasks, prio, rng if p else None)
+        planned = _list_schedule(m, b, tasks, order, base, fixed_end, t0)
+        ms = max([t0] + [pt.finish for pt in planned.values()] + list(fixed_end.values()))
+        total = sum(pt.finish for pt in planned.values())
+        if best is None or (ms, total) < (best[0], best[1]):
+            best = (ms, total, planned)
+    assert best is not None
+    planned = best[2]
+    order = tuple(sorted(planned, key=lambda t: (planned[t].start, planned[t].finish, t)))
+    return Plan(t0, "robots", planned, best[0], order, frozenset(b.alive))
+
+
+def _base_slots(b: Beliefs, t0: float) -> dict[str, _Slot]:
+    m = b.mission
+    slots = {r: _Slot(r, t0, b.peers[r].pos) for r in b.alive}
+    for f in fixed_tasks(b, t0):
+        end_pos = m.task_end(b.tasks[f.task].task)
+        for r in f.members:
+            if r in slots:
+                slots[r] = _Slot(r, max(slots[r].free_at, f.end), end_pos)
+    return slots
+
+
+def _latest_finish(m: Mission, tasks: dict[str, Task], fixed_end: dict[str, float],
+                   t0: float) -> dict[str, float]:
+    """LFT over the precedence graph with nominal execution times (travel left out)."""
+    dur = {t: execution_time(m, task, 1.0) for t, task in tasks.items()}
+    succ: dict[str, list[str]] = {t: [] for t in tasks}
+    for t, task in tasks.items():
+        for d in task.deps:
+            if d in succ:
+                succ[d].append(t)
+    horizon = t0 + sum(dur.values()) + 1.0
+    lft: dict[str, float] = {}
+
+    def visit(t: str) -> float:
+        if t not in lft:
+            lft[t] = min([horizon] + [visit(s) - dur[s] for s in succ[t]])
+        return lft[t]
+
+    for t in tasks:
+        visit(t)
+    return lft
+
+
+def _activity_order(tasks: dict[str, Task], prio: dict[str, float],
+                    rng: random.Random | None) -> list[str]:
+    pending = {t: sum(1 for d in task.deps if d in tasks) for t, task in tasks.items()}
+    succ: dict[str, list[str]] = {t: [] for t in tasks}
+    for t, task in tasks.items():
+        for d in task.deps:
+            if d in succ:
+                succ[d].append(t)
+    eligible = sorted(t for t, n in pending.items() if n == 0)
+    out = []
+    while eligible:
+        if rng is None:
+            pick = min(eligible, key=lambda t: (prio[t], t))
+        else:
+            worst = max(prio[t] for t in eligible)
+            pick = rng.choices(eligible, weights=[worst - prio[t] + 1.0 for t in eligible])[0]
+        eligible.remove(pick)
+        out.append(pick)
+        for s in succ[pick]:
+            pending[s] -= 1
+            if pending[s] == 0:
+                eligible.append(s)
+        eligible.sort()
+    return out
+
+
+def _list_schedule(m: Mission, b: Beliefs, tasks: dict[str, Task], order: list[str],
+                   base: dict[str, _Slot], fixed_end: dict[str, float],
+                   t0: float) -> dict[str, PlannedTask]:
+    slots = {r: _Slot(s.robot, s.free_at, s.pos) for r, s in base.items()}
+    finish: dict[str, float] = {}
+    planned: dict[str, PlannedTask] = {}
+    for tid in order:
+        task = tasks[tid]
+        es = t0 if task.window is None else max(t0, task.window[0])
+        for d in task.deps:
+            es = max(es, finish.get(d, fixed_end.get(d, t0)))
+        chosen = _choose_members(m, b, task, slots)
+        if chosen is None:
+            continue
+        start = max([es] + [a for _, a in chosen])
+        members = tuple(r for r, _ in chosen)
+        speed = min(m.robot_type(r).speed for r in members)
+        end = start + execution_time(m, task, speed)
+        finish[tid] = end
+        planned[tid] = PlannedTask(tid, start, end, members)
+        end_pos = m.task_end(task)
+        for r in members:
+            slots[r] = _Slot(r, end, end_pos)
+    return planned
+
+
+def _choose_members(m: Mission, b: Beliefs, task: Task,
+                    slots: dict[str, _Slot]) -> list[tuple[str, float]] | None:
+    """Per role (scarcest first), the robots that can be at the task's start soonest."""
+    start_pos = m.task_start(task)
+    arrival = {}
+    for r, s in slots.items():
+        rt = m.robot_type(r)
+        penalty = 1e3 if r in b.tasks[task.id].penalized else 0.0
+        arrival[r] = s.free_at + travel_time(m, rt, s.pos, start_pos) + penalty
+    roles = sorted(range(len(task.roles)), key=lambda i: sum(
+        m.robot_type(r).has_all(task.roles[i].caps) for r in slots))
+    used: set[str] = set()
+    chosen: list[tuple[str, float]] = []
+    for i in roles:
+        role = task.roles[i]
+        cands = sorted((r for r in slots if r not in used and m.robot_type(r).has_all(role.caps)),
+                       key=lambda r: (arrival[r], robot_sort_key(r)))
+        if len(cands) < role.count:
+            return None
+        for r in cands[:role.count]:
+            used.add(r)
+            chosen.append((r, arrival[r]))
+    return chosen

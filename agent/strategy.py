@@ -1,0 +1,91 @@
+"""The strategy interface: what a pluggable allocation strategy decides, and what it can see.
+
+The core owns the protocol mechanics (auctions, bids, coalitions, execution); a strategy only
+answers three questions: which task should I pursue now (and do I lead its auction), what do I
+bid when someone calls for bids, and when should I be woken up to reconsider.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+from missions.model import Mission, Point
+
+from .beliefs import Beliefs, OpenAuction
+from .classify import Classifier
+from .execution import Body
+
+
+@dataclass(frozen=True)
+class Selection:
+    task: str
+    lead: bool  # True: open the auction (or begin at once); False: wait for the designated lead
+
+
+@dataclass(frozen=True)
+class BidDecision:
+    role: int = -1  # role to bid for, -1 = no bid
+    cost: float = 0.0
+    reason: str = ""  # no-bid reason (protocol.messages.NO_BID_REASONS)
+
+    @property
+    def bids(self) -> bool:
+        return self.role >= 0
+
+
+@dataclass(frozen=True)
+class CoreConfig:
+    auction_timeout: float = 1.0  # s: a round closes at this deadline if not everyone answered
+    award_timeout: float = 2.0  # s: a bidder forgets its bid if no award came by then
+    lead_grace: float = 0.5  # s: a non-lead waits this long for the lead's auction
+    retry_backoff: float = 0.1  # s: after a round that could not fill its roles
+    recruit_timeout: float = 10.0  # s: a short coalition disbands after this long
+    status_period: float = 1.0  # s: status heartbeat (0 disables the periodic part)
+    initial_passes: int = 400  # look-ahead improvement passes for the first plan
+    repair_passes: int = 8  # ... and for a re-plan after reality departed from the plan
+    plan_tolerance: float = 0.25  # s: deviation from the plan that triggers a re-plan
+    low_battery: float = 0.15  # fraction of capacity under which a robot goes to charge
+
+
+@dataclass
+class View:
+    """What a strategy may read (it must not mutate any of it)."""
+
+    mission: Mission
+    me: str
+    beliefs: Beliefs
+    classifier: Classifier
+    body: Body
+    config: CoreConfig
+
+    def my_free_at(self, now: float) -> tuple[float, Point]:
+        """When and where this robot is free: now and here, or its commitments' end."""
+        from .lookahead import fixed_tasks
+
+        for f in fixed_tasks(self.beliefs, now):
+            if self.me in f.members:
+                return f.end, self.mission.task_end(self.beliefs.tasks[f.task].task)
+        return now, self.body.pos
+
+
+class Strategy(abc.ABC):
+    name: str = "?"
+
+    def __init__(self, view: View):
+        self.view = view
+
+    @abc.abstractmethod
+    def select(self, now: float) -> Selection | None:
+        """The task to pursue now, when the robot is free; None to stay idle."""
+
+    @abc.abstractmethod
+    def bid(self, auction: OpenAuction, now: float) -> BidDecision:
+        """Answer a call for bids."""
+
+    def wakeups(self, now: float) -> list[float]:
+        """Future times at which the strategy wants to decide again."""
+        return []
+
+    def note_selected(self, task: str, now: float) -> None:
+        """The core acted on a selection (opened an auction / waits for the lead)."""

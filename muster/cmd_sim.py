@@ -1,0 +1,49 @@
+"""`muster sim`: run a mission in process, deterministic, no Zenoh."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import typer
+
+from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, user_errors
+from .sim.run import SimRequest, print_summary, run_sim
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("sim")
+    def sim(
+        mission: str = typer.Argument(..., help="Mission file (.toml) or PSPLIB instance (.sm)."),
+        robots: Optional[int] = typer.Option(None, "--robots", "-n",
+                                             help="Override the fleet size (r1..rN)."),
+        strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+        seed: int = typer.Option(0, "--seed", help="Random seed: one seed, one run."),
+        kill: list[str] = typer.Option([], "--kill", help="ROBOT@SECONDS: kill a robot at a "
+                                                          "sim time (repeatable)."),
+        latency: float = typer.Option(0.0, "--latency", help="Message latency in seconds "
+                                                             "(max of a uniform draw)."),
+        loss: float = typer.Option(0.0, "--loss", help="Probability a message copy is lost."),
+        duplicate: float = typer.Option(0.0, "--duplicate", help="Probability of a duplicate."),
+        reorder: float = typer.Option(0.0, "--reorder", help="Probability of extra delay."),
+        duration_noise: float = typer.Option(0.0, "--duration-noise",
+                                             help="Actual durations = nominal x U(1-x, 1+x), "
+                                                  "unknown to the robots."),
+        max_time: float = typer.Option(1e5, "--max-time", help="Give up after this sim time."),
+        json_file: Optional[str] = typer.Option(None, "--json", help="Write the summary JSON."),
+        run_dir: Optional[str] = typer.Option(None, "--run-dir",
+                                              help="Where to write events.jsonl and summary "
+                                                   "(default runs/sim-<mission>-<seed>-<time>)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
+        verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
+    ) -> None:
+        """Simulate a mission with N decision cores in one process (no Zenoh).
+
+        Example: muster sim missions/warehouse.toml --robots 8 --kill r3@20 --json out.json
+        """
+        with user_errors(verbose):
+            req = SimRequest(mission, robots, strategy, seed, tuple(kill), latency, loss,
+                             duplicate, reorder, duration_noise, max_time, json_file, run_dir)
+            result, out_dir = run_sim(req)
+        if not quiet:
+            print_summary(result, out_dir)
+        raise typer.Exit(EXIT_OK if result.achieved else EXIT_NOT_ACHIEVED)

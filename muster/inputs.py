@@ -1,0 +1,51 @@
+"""Reading what people give the commands: mission files (TOML or PSPLIB .sm), --kill specs."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from missions.errors import MissionError, Problem
+from missions.fleet import with_fleet_size
+from missions.loader import load_mission
+from missions.model import Mission
+from missions.psplib import parse_sm, to_mission
+
+from .errors import UsageError
+
+_KILL_RE = re.compile(r"^(?P<robot>[A-Za-z0-9_][A-Za-z0-9_.\-]*)@(?P<t>\d+(\.\d*)?|\.\d+)$")
+
+
+def load_any(path: str, robots: int | None = None) -> Mission:
+    """A mission from a TOML file or a PSPLIB .sm instance, optionally resized (--robots N)."""
+    p = Path(path)
+    if p.suffix == ".sm":
+        mission = to_mission(parse_sm(path))
+    else:
+        mission = load_mission(path)
+    if robots is not None:
+        if robots < 1:
+            raise UsageError(f"--robots: expected a positive number of robots, got {robots}")
+        mission = with_fleet_size(mission, robots)
+    return mission
+
+
+def parse_kills(specs: list[str], mission: Mission) -> tuple[tuple[str, float], ...]:
+    """`ROBOT@SECONDS` specs, checked against the fleet."""
+    out = []
+    for spec in specs:
+        m = _KILL_RE.match(spec.strip())
+        if not m:
+            raise UsageError(f"--kill {spec!r}: expected ROBOT@SECONDS, e.g. r3@12.5")
+        robot = m.group("robot")
+        if robot not in mission.robot_by_id:
+            known = ", ".join(r.id for r in mission.robots[:8])
+            raise UsageError(f"--kill {spec!r}: no robot {robot!r} in the fleet ({known}"
+                             f"{', ...' if len(mission.robots) > 8 else ''})")
+        out.append((robot, float(m.group("t"))))
+    return tuple(out)
+
+
+def check_file(path: str, what: str = "file") -> None:
+    if not Path(path).exists():
+        raise MissionError([Problem(path, what, "no such file")])

@@ -1,0 +1,269 @@
+"""`muster sim`: a deterministic discrete-event simulation of a whole team in one process.
+
+N decision cores talk through the in-memory bus (seeded latency, loss, duplication, reordering);
+a kinematic world (muster.sim.world) plays the world; a silent observer writes the same event log
+a real run's monitor writes. Time jumps from event to event; one seed gives one run.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from agent.core import DecisionCore
+from agent.events import Action, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start, \
+    Tick, WakeUp, WorldTask
+from agent.strategy import CoreConfig
+from missions.model import Mission
+from monitor.events import EventLog
+from monitor.observer import Observer
+from protocol.keys import WORLD_NODE
+from protocol.memory_bus import MemoryNetwork
+from protocol.messages import Command, Envelope, TaskEvent
+
+from .world import SimWorld
+
+OBSERVER_NODE = "observer"
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    strategy: str = "dptss"
+    seed: int = 0
+    latency: float | tuple[float, float] = 0.0
+    loss: float = 0.0
+    duplicate: float = 0.0
+    reorder: float = 0.0
+    duration_noise: float = 0.0
+    kills: tuple[tuple[str, float], ...] = ()  # (robot, sim time)
+    max_time: float = 1e6  # sim seconds; the run stops unachieved past this
+    config: CoreConfig = field(default_factory=CoreConfig)
+
+
+@dataclass
+class SimResult:
+    mission: str
+    strategy: str
+    robots: int
+    seed: int
+    achieved: bool
+    makespan: float
+    wall_seconds: float
+    tasks: list[dict]
+    messages: dict[str, int]
+    messages_total: int
+    killed: list[dict]
+    reallocations: int
+    events: list[dict]
+    decisions: int
+    path_length: dict[str, float]
+
+    def summary(self) -> dict:
+        d = {k: v for k, v in self.__dict__.items() if k != "events"}
+        d["makespan"] = round(self.makespan, 6)
+        d["wall_seconds"] = round(self.wall_seconds, 4)
+        return d
+
+
+class Simulation:
+    def __init__(self, mission: Mission, options: SimOptions | None = None,
+                 event_log: str | Path | None = None):
+        self.m = mission
+        self.o = options or SimOptions()
+        o = self.o
+        self.net = MemoryNetwork(seed=o.seed, latency=o.latency, loss=o.loss,
+                                 duplicate=o.duplicate, reorder=o.reorder)
+        self.world = SimWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
+        self.log = EventLog(event_log)
+        robot_ids = tuple(r.id for r in mission.robots)
+        self.observer = Observer(self.log, robot_ids)
+        self.cores: dict[str, DecisionCore] = {}
+        self.buses = {}
+        self._timers: list[tuple[float, int, str]] = []
+        self._bid_subs: dict[str, dict[str, object]] = {}
+        self._seq = itertools.count()
+        self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
+        self.killed: list[dict] = []
+        self._achieved_at: dict[str, float] = {}
+        self._setup(robot_ids)
+
+    # ------------------------------------------------------------------ wiring
+    def _setup(self, robot_ids: tuple[str, ...]) -> None:
+        m, net = self.m, self.net
+        self.world_bus = net.bus(WORLD_NODE, m.id)
+        self.world_bus.subscribe(self.world_bus.keys.family_all("cmd"), self._on_command)
+        self.world_bus.declare_token()
+        self.obs_bus = net.bus(OBSERVER_NODE, m.id)
+        self.obs_bus.subscribe(self.obs_bus.keys.all(), self._on_observed)
+        self.obs_bus.watch_liveliness(
+            lambda node, alive: self.observer.on_liveliness(self.net.now, node, alive))
+        families = ("status", "intent", "auction", "award", "join", "leave", "task")
+        for r in robot_ids:
+            core = DecisionCore(m, r, self.o.strategy, self.o.config)
+            self.cores[r] = core
+            bus = net.bus(r, m.id)
+            self.buses[r] = bus
+            for fam in families:
+                bus.subscribe(bus.keys.family_all(fam), self._peer_handler(r))
+            bus.watch_liveliness(self._liveliness_handler(r))
+            bus.declare_token()
+        self.log.add(0.0, "run_start", mission=m.id, strategy=self.o.strategy,
+                     robots=list(robot_ids), seed=self.o.seed)
+
+    def _peer_handler(self, robot: str):
+        def handle(key: str, env: Envelope) -> None:
+            core = self.cores.get(robot)
+            if core is None or env.sender == robot:
+                return
+            now = self.net.now
+            if isinstance(env.body, TaskEvent):
+                self._act(robot, core.handle(WorldTask(now, env.body, env.sim_time)))
+            else:
+                self._act(robot, core.handle(PeerMessage(now, env.sender, env.body)))
+        return handle
+
+    def _liveliness_handler(self, robot: str):
+        def handle(node: str, alive: bool) -> None:
+            core = self.cores.get(robot)
+            if core is None or node == robot or node not in self.m.robot_by_id:
+                return
+            ev = PeerJoined(self.net.now, node) if alive else PeerLost(self.net.now, node)
+            self._act(robot, core.handle(ev))
+        return handle
+
+    def _on_command(self, key: str, env: Envelope) -> None:
+        if isinstance(env.body, Command):
+            self.world.apply(env.body)
+
+    def _on_observed(self, key: str, env: Envelope) -> None:
+        self.observer.on_message(self.net.now, env.sender, env.body)
+
+    def _act(self, robot: str, actions: list[Action]) -> None:
+        bus = self.buses[robot]
+        now = self.net.now
+        for a in actions:
+            if isinstance(a, Publish):
+                bus.publish(a.body, sim_time=now)
+            elif isinstance(a, WakeUp):
+                heapq.heappush(self._timers, (a.at, next(self._seq), robot))
+            elif isinstance(a, Listen):
+                self._listen(robot, a)
+
+    def _listen(self, robot: str, a: Listen) -> None:
+        subs = self._bid_subs.setdefault(robot, {})
+        if a.on and a.task not in subs:
+            bus = self.buses[robot]
+            subs[a.task] = bus.subscribe(bus.keys.bids(a.task), self._peer_handler(robot))
+        elif not a.on and a.task in subs:
+            subs.pop(a.task).undeclare()
+
+    # ------------------------------------------------------------------ main loop
+    def run(self) -> SimResult:
+        wall0 = time.perf_counter()
+        self._pump()  # liveliness of everybody, before anyone decides
+        for r, core in self.cores.items():
+            self._act(r, core.handle(Start(0.0)))
+        n_tasks = len(self.m.tasks)
+        while len(self._achieved_at) < n_tasks:
+            t = self._next_time()
+            if t is None or t > self.o.max_time:
+                break
+            self.net.deliver_due(t)
+            self.world.advance(t)
+            self._fire_kills(t)
+            self._fire_timers(t)
+            self._pump()
+        makespan = max(self._achieved_at.values(), default=0.0)
+        achieved = len(self._achieved_at) == n_tasks
+        self.log.add(self.net.now, "run_end", achieved=achieved, makespan=round(makespan, 6),
+                     reason="achieved" if achieved else "stalled or timed out")
+        self.log.close()
+        return self._result(achieved, makespan, time.perf_counter() - wall0)
+
+    def _next_time(self) -> float | None:
+        cands = [self.net.next_delivery_time(), self.world.next_time()]
+        if self._timers:
+            cands.append(self._timers[0][0])
+        if self._kills:
+            cands.append(self._kills[0][0])
+        live = [c for c in cands if c is not None]
+        return max(min(live), self.net.now) if live else None
+
+    def _pump(self) -> None:
+        """Run every handler due now, and what they cause at the same instant."""
+        while True:
+            self.net.deliver_due()
+            n = self.world_bus.poll()
+            self._publish_world()
+            self.net.deliver_due()
+            for bus in self.buses.values():
+                if bus.pending:
+                    n += bus.poll()
+            n += self.obs_bus.poll()
+            n += self._publish_world()
+            if n == 0 and self.net.next_delivery_time() != self.net.now:
+                break
+
+    def _publish_world(self) -> int:
+        events, updates = self.world.drain()
+        now = self.net.now
+        for ev in events:
+            if ev.state == "achieved" and ev.task not in self._achieved_at:
+                self._achieved_at[ev.task] = now
+            self.world_bus.publish(ev, sim_time=now)
+        for robot, up in updates:
+            core = self.cores.get(robot)
+            if core is not None:
+                self._act(robot, core.handle(up))
+        return len(events) + len(updates)
+
+    def _fire_timers(self, t: float) -> None:
+        while self._timers and self._timers[0][0] <= t + 1e-12:
+            _, _, robot = heapq.heappop(self._timers)
+            core = self.cores.get(robot)
+            if core is not None:
+                self._act(robot, core.handle(Tick(t)))
+
+    def _fire_kills(self, t: float) -> None:
+        while self._kills and self._kills[0][0] <= t + 1e-12:
+            _, robot = self._kills.pop(0)
+            if robot not in self.cores:
+                continue
+            self.observer.killed(t, robot)
+            self.killed.append({"robot": robot, "at": t})
+            del self.cores[robot]
+            self.net.kill(robot)
+            self.world.kill(robot)
+
+    # ------------------------------------------------------------------ results
+    def _result(self, achieved: bool, makespan: float, wall: float) -> SimResult:
+        tasks = []
+        starts: dict[str, dict] = {}
+        for ev in self.log.events:
+            if ev["kind"] == "task_started":
+                starts.setdefault(ev["task"], ev)
+        for t in self.m.tasks:
+            st = starts.get(t.id)
+            tasks.append({
+                "id": t.id,
+                "state": "achieved" if t.id in self._achieved_at else "not achieved",
+                "start": round(st["t"], 6) if st else None,
+                "end": round(self._achieved_at[t.id], 6) if t.id in self._achieved_at else None,
+                "coalition": st["robots"] if st else [],
+            })
+        msgs = dict(sorted(self.observer.messages.items()))
+        return SimResult(
+            mission=self.m.id, strategy=self.o.strategy, robots=len(self.m.robots),
+            seed=self.o.seed, achieved=achieved, makespan=makespan, wall_seconds=wall,
+            tasks=tasks, messages=msgs, messages_total=sum(msgs.values()), killed=self.killed,
+            reallocations=self.observer.reallocations, events=self.log.events,
+            decisions=sum(c.decisions for c in self.cores.values()),
+            path_length={r: round(d, 3) for r, d in self.world.distance.items()})
+
+
+def simulate(mission: Mission, options: SimOptions | None = None,
+             event_log: str | Path | None = None) -> SimResult:
+    return Simulation(mission, options, event_log).run()

@@ -1,0 +1,84 @@
+"""The `muster sim` command as a plain function: load, simulate, write the run directory."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from agent.core import STRATEGIES
+from missions.dump import dumps_mission
+
+from ..errors import UsageError
+from ..inputs import load_any, parse_kills
+from .engine import SimOptions, SimResult, Simulation
+
+
+@dataclass(frozen=True)
+class SimRequest:
+    mission: str
+    robots: int | None = None
+    strategy: str = "dptss"
+    seed: int = 0
+    kills: tuple[str, ...] = ()
+    latency: float = 0.0
+    loss: float = 0.0
+    duplicate: float = 0.0
+    reorder: float = 0.0
+    duration_noise: float = 0.0
+    max_time: float = 1e5
+    json_file: str | None = None
+    run_dir: str | None = None
+
+
+def _check(req: SimRequest) -> None:
+    if req.strategy not in STRATEGIES:
+        raise UsageError(f"--strategy {req.strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    for name, p in (("--loss", req.loss), ("--duplicate", req.duplicate),
+                    ("--reorder", req.reorder)):
+        if not 0.0 <= p <= 1.0:
+            raise UsageError(f"{name} {p}: expected a probability in [0, 1]")
+    if req.latency < 0:
+        raise UsageError(f"--latency {req.latency}: expected seconds >= 0")
+    if not 0.0 <= req.duration_noise < 1.0:
+        raise UsageError(f"--duration-noise {req.duration_noise}: expected a value in [0, 1)")
+
+
+def run_sim(req: SimRequest) -> tuple[SimResult, Path]:
+    _check(req)
+    mission = load_any(req.mission, req.robots)
+    kills = parse_kills(list(req.kills), mission)
+    out = Path(req.run_dir) if req.run_dir else Path("runs") / (
+        f"sim-{mission.id}-{req.seed}-{time.strftime('%Y%m%d-%H%M%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "mission.toml").write_text(dumps_mission(mission), encoding="utf-8")
+    latency = (0.0, req.latency) if req.latency > 0 else 0.0
+    opts = SimOptions(strategy=req.strategy, seed=req.seed, latency=latency, loss=req.loss,
+                      duplicate=req.duplicate, reorder=req.reorder,
+                      duration_noise=req.duration_noise, kills=kills, max_time=req.max_time)
+    result = Simulation(mission, opts, event_log=out / "events.jsonl").run()
+    summary = result.summary()
+    (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    if req.json_file:
+        Path(req.json_file).parent.mkdir(parents=True, exist_ok=True)
+        Path(req.json_file).write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    return result, out
+
+
+def print_summary(r: SimResult, out_dir: Path) -> None:
+    c = Console()
+    t = Table(title=f"muster sim: {r.mission} ({r.strategy}, {r.robots} robots, seed {r.seed})")
+    t.add_column("")
+    t.add_column("value", justify="right")
+    t.add_row("achieved", "[green]yes[/green]" if r.achieved else "[red]no[/red]")
+    t.add_row("makespan (sim s)", f"{r.makespan:.3f}")
+    t.add_row("wall seconds", f"{r.wall_seconds:.3f}")
+    t.add_row("messages", f"{r.messages_total} ({', '.join(f'{k} {v}' for k, v in r.messages.items())})")
+    t.add_row("robots killed", ", ".join(f"{k['robot']}@{k['at']:g}" for k in r.killed) or "-")
+    t.add_row("reallocations", str(r.reallocations))
+    c.print(t)
+    c.print(f"run directory: {out_dir}  (muster report {out_dir} --check)")

@@ -1,0 +1,52 @@
+"""muster sim end to end on small missions: achievement, determinism, kills, invariants."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from agent.strategy import CoreConfig
+from missions.loader import load_mission
+from missions.psplib import parse_sm, to_mission
+from monitor.invariants import check
+from muster.sim.engine import SimOptions, simulate
+
+ROOT = Path(__file__).resolve().parents[2]
+J30 = Path("/work/shared/bench/psplib/j30")
+FAST = CoreConfig(status_period=0)
+
+
+def psplib(name: str):
+    return to_mission(parse_sm(ROOT.parent / "shared/bench/psplib/j30" / f"{name}.sm"))
+
+
+@pytest.mark.parametrize("strategy", ["dptss", "greedy"])
+def test_smoke_mission_is_achieved(strategy):
+    m = load_mission(ROOT / "missions/smoke.toml")
+    r = simulate(m, SimOptions(strategy=strategy))
+    assert r.achieved, r.tasks
+    assert check(r.events, m) == []
+
+
+def test_dptss_reaches_the_optimum_on_j301_1():
+    r = simulate(psplib("j301_1"), SimOptions(config=FAST))
+    assert r.achieved
+    assert r.makespan == pytest.approx(43.0)  # j30opt.sm: (1, 1) -> 43
+
+
+def test_same_seed_same_event_log():
+    m = psplib("j301_2")
+    opts = SimOptions(seed=7, latency=(0.0, 0.01), duplicate=0.05, reorder=0.05,
+                      duration_noise=0.2, config=FAST)
+    a, b = simulate(m, opts), simulate(m, opts)
+    assert a.events == b.events
+    assert a.makespan == b.makespan
+
+
+def test_kills_are_survived_and_invariants_hold():
+    m = psplib("j301_1")
+    r = simulate(m, SimOptions(kills=(("r1", 5.0), ("r20", 12.0)), config=FAST))
+    assert r.achieved
+    assert [k["robot"] for k in r.killed] == ["r1", "r20"]
+    assert check(r.events, m) == []
