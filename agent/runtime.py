@@ -1,0 +1,244 @@
+"""The agent process: one decision core wired to the bus, the world's clock and the body.
+
+This is the only module of agent/ that touches the transport and the wall clock; the core
+(agent.core) stays sans-IO and runs unchanged in `muster sim` (muster/sim/engine.py is the
+reference this mirrors). One loop owns everything: bus callbacks only enqueue, `bus.poll()` runs
+the handlers on this thread, and every handler turns what arrived into one core event whose
+actions are carried out at once:
+
+- `world/state` (latest only): advances the world clock (agent.clock) and, for this robot's body,
+  becomes a `BodyUpdate` when worth one (agent.bodyfeed);
+- status, intent, auction, award, join, leave (from other robots): `PeerMessage`;
+  `task/<id>` from the world: `WorldTask` stamped with the world's own time;
+- bids only for the tasks the core auctions (`Listen` actions);
+- liveliness of other robots: `PeerJoined` / `PeerLost`;
+- wake-ups the core asked for, and a periodic tick: `Tick`.
+
+Start-up order: subscribe everything (events that arrive early are held back), wait for the
+first world time, ask every peer and the world for their snapshots (a restarted robot rebuilds
+its beliefs from them), start the core, answer `snapshot/<robot>` queries, and only then
+declare the liveliness token: whoever sees the token can reach a running core.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from protocol.bus import Bus, Subscription
+from protocol.messages import Envelope, Snapshot, TaskEvent, WorldState
+
+from .bodyfeed import BodyFeed
+from .clock import WorldClock
+from .core import DecisionCore
+from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start,
+                     Tick, WakeUp, WorldTask)
+
+log = logging.getLogger("muster.agent")
+
+# The protocol families every robot hears; bids are delivered only to their auctioneer.
+FAMILIES = ("status", "intent", "auction", "award", "join", "leave", "task")
+
+
+class NoWorld(Exception):
+    """No world time arrived in time: the world is not running for this mission (or elsewhere)."""
+
+
+@dataclass(frozen=True)
+class RuntimeConfig:
+    world_timeout: float = 60.0  # wall s to wait for the first world/state
+    snapshot_timeout: float = 1.0  # wall s for the replies to `get snapshot/*`
+    tick_period: float = 0.2  # sim s between periodic ticks (5 Hz sim)
+    max_poll: float = 0.05  # wall s: the loop looks at the clock at least this often
+    reconcile_every: float = 5.0  # wall s between liveliness reconciliations
+    snapshot_refresh: float = 1.0  # wall s: the cached snapshot is refreshed at least this often
+
+
+class AgentRuntime:
+    """Runs `core` over `bus` until `stop()`.
+
+    Args:
+        core: a fresh decision core for this robot (`core.me` is the bus's node).
+        bus: the robot's bus (a ZenohBus in the process; any Bus works).
+        config: timeouts and periods.
+        wall: the wall clock (monotonic seconds), injected for tests.
+    """
+
+    def __init__(self, core: DecisionCore, bus: Bus, config: RuntimeConfig | None = None,
+                 wall: Callable[[], float] = time.monotonic) -> None:
+        self.core, self.bus = core, bus
+        self.me = core.me
+        self.cfg = config or RuntimeConfig()
+        self.wall = wall
+        self.clock = WorldClock()
+        self.feed = BodyFeed(self.me)
+        self.fed: Counter[str] = Counter()  # core events by type
+        self.started = False
+        self._robots = frozenset(core.mission.robot_by_id)
+        self._stop = False
+        # Events that arrived before the start: (liveliness?, event for a given now).
+        self._held: list[tuple[bool, Callable[[float], Event]]] = []
+        self._bids: dict[str, Subscription] = {}
+        self._subs: list[Subscription] = []
+        self._wake_at = math.inf
+        self._next_tick = 0.0
+        self._snapshot: Snapshot = core.snapshot()
+        self._snapshot_version = -1
+        self._snapshot_wall = 0.0
+        self._reconciled = 0.0
+
+    # ------------------------------------------------------------------ start-up
+
+    def setup(self) -> None:
+        """Subscribe to the world, the peers' families and liveliness (no token yet)."""
+        keys = self.bus.keys
+        self._subs.append(self.bus.subscribe(keys.world_state(), self._on_world_state,
+                                             latest_only=True))
+        for family in FAMILIES:
+            self._subs.append(self.bus.subscribe(keys.family_all(family), self._on_message))
+        self._subs.append(self.bus.watch_liveliness(self._on_liveliness))
+
+    def wait_world(self) -> bool:
+        """Poll until the first world time arrives; False if stopped meanwhile.
+
+        Raises NoWorld after `config.world_timeout` wall seconds without one."""
+        deadline = self.wall() + self.cfg.world_timeout
+        while not self.clock.known:
+            if self._stop:
+                return False
+            left = deadline - self.wall()
+            if left <= 0:
+                raise NoWorld(f"robot {self.me}: no world/state from the world of mission "
+                              f"{self.bus.keys.mission!r} within {self.cfg.world_timeout:g} s; "
+                              "is `muster world` running for this mission on the same router?")
+            self.bus.poll(timeout=min(left, 0.1))
+        return True
+
+    def start(self) -> None:
+        """Rebuild beliefs from snapshots, start the core, answer snapshots, declare the token."""
+        replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
+        snaps = tuple(env.body for env in replies
+                      if isinstance(env.body, Snapshot) and env.sender != self.me)
+        log.info("%s: %d snapshot(s) from %s", self.me, len(snaps),
+                 ", ".join(sorted(s.node for s in snaps)) or "nobody")
+        held, self._held = self._held, []
+        # Peers' liveliness first, as in the simulator: the first decision sees who is there.
+        for _, make in (h for h in held if h[0]):
+            self._feed(make(self.now()))
+        self.started = True
+        self._feed(Start(self.now(), snaps))
+        for _, make in (h for h in held if not h[0]):
+            self._feed(make(self.now()))
+        self._next_tick = self.now() + self.cfg.tick_period
+        self._refresh_snapshot(force=True)
+        self._subs.append(self.bus.declare_queryable(self.bus.keys.snapshot(self.me),
+                                                     lambda _key, _params: [self._snapshot]))
+        self.bus.declare_token()
+        self._reconciled = self.wall()
+
+    # ------------------------------------------------------------------ loop
+
+    def run(self) -> None:
+        """The loop: poll the bus until the next wake-up, tick, refresh the snapshot."""
+        cfg = self.cfg
+        while not self._stop:
+            due = min(self._wake_at, self._next_tick)
+            wait = min(self.clock.wall_until(due, self.wall()), cfg.max_poll)
+            self.bus.poll(timeout=wait)
+            now = self.now()
+            if now >= due - 1e-9:
+                if now >= self._wake_at - 1e-9:
+                    self._wake_at = math.inf
+                self._next_tick = now + cfg.tick_period
+                self._feed(Tick(now))
+            wall = self.wall()
+            if wall - self._reconciled >= cfg.reconcile_every:
+                self._reconciled = wall
+                self.bus.alive_nodes()  # a missed liveliness change comes through poll()
+            self._refresh_snapshot()
+
+    def stop(self) -> None:
+        """Ask the loop to return (safe from a signal handler)."""
+        self._stop = True
+
+    def now(self) -> float:
+        """Current sim time as estimated from the world's telemetry."""
+        return self.clock.now(self.wall())
+
+    # ------------------------------------------------------------------ handlers (in poll)
+
+    def _on_world_state(self, key: str, env: Envelope) -> None:
+        ws = env.body
+        if not isinstance(ws, WorldState):
+            return
+        self.clock.observe(ws.time, ws.speed, self.wall())
+        if not self.started:
+            return
+        for rs in ws.robots:
+            if rs.id == self.me:
+                up = self.feed.update(rs, self.now())
+                if up is not None:
+                    self._feed(up)
+                break
+
+    def _on_message(self, key: str, env: Envelope) -> None:
+        if env.sender == self.me:
+            return  # our own publications come back on the families we hear
+        body = env.body
+        if isinstance(body, TaskEvent):
+            at = env.sim_time
+            self._deliver(lambda now: WorldTask(now, body, at))
+        else:
+            sender = env.sender
+            self._deliver(lambda now: PeerMessage(now, sender, body))
+
+    def _on_liveliness(self, node: str, alive: bool) -> None:
+        if node == self.me or node not in self._robots:
+            if node != self.me:
+                log.info("%s: node %s %s", self.me, node, "alive" if alive else "lost")
+            return
+        log.info("%s: robot %s %s", self.me, node, "joined" if alive else "lost")
+        kind = PeerJoined if alive else PeerLost
+        self._deliver(lambda now: kind(now, node), liveliness=True)
+
+    # ------------------------------------------------------------------ core I/O
+
+    def _deliver(self, make: Callable[[float], Event], liveliness: bool = False) -> None:
+        if self.started:
+            self._feed(make(self.now()))
+        else:
+            self._held.append((liveliness, make))
+
+    def _feed(self, ev: Event) -> None:
+        self.fed[type(ev).__name__] += 1
+        self._act(self.core.handle(ev), ev.now)
+
+    def _act(self, actions: list[Action], now: float) -> None:
+        for a in actions:
+            if isinstance(a, Publish):
+                self.bus.publish(a.body, sim_time=now)
+            elif isinstance(a, WakeUp):
+                self._wake_at = min(self._wake_at, a.at)
+            elif isinstance(a, Listen):
+                self._listen(a)
+
+    def _listen(self, a: Listen) -> None:
+        # Subscribed before the auction that follows is published: no bid can slip past.
+        if a.on and a.task not in self._bids:
+            self._bids[a.task] = self.bus.subscribe(self.bus.keys.bids(a.task), self._on_message)
+        elif not a.on and a.task in self._bids:
+            self._bids.pop(a.task).undeclare()
+
+    def _refresh_snapshot(self, force: bool = False) -> None:
+        # The queryable answers from zenoh's thread: it only reads this immutable object,
+        # which is replaced (one reference assignment) when the beliefs changed.
+        version = self.core.b.version
+        wall = self.wall()
+        if force or version != self._snapshot_version \
+                or wall - self._snapshot_wall >= self.cfg.snapshot_refresh:
+            self._snapshot = self.core.snapshot()
+            self._snapshot_version, self._snapshot_wall = version, wall

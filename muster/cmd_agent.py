@@ -1,0 +1,114 @@
+"""`muster agent`: run one robot (its decision core) as its own process over Zenoh."""
+
+from __future__ import annotations
+
+import logging
+import signal
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .errors import UsageError, user_errors
+
+LISTENING = "AGENT_LISTENING"  # subscribed; waiting for the world's clock
+READY = "AGENT_READY"  # core started, snapshots answered, liveliness token declared
+DONE = "AGENT_DONE"
+
+
+def agent(
+    robot: str = typer.Option(..., "--id", help="This robot's id in the mission's fleet."),
+    mission_file: Path = typer.Option(..., "--mission", "-m", help="Mission TOML file."),
+    connect: list[str] = typer.Option(
+        ..., "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
+    strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+    robots: Optional[int] = typer.Option(
+        None, "--robots", help="Resize the fleet to N robots (as the world's --robots)."),
+    world_timeout: float = typer.Option(
+        60.0, "--world-timeout", help="Wall seconds to wait for the world's first state."),
+    log_file: Optional[Path] = typer.Option(None, "--log", help="Append this robot's log here."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Info logs; tracebacks."),
+) -> None:
+    """Run one robot: its decision core fed from the bus, its body driven through cmd/<id>.
+
+    Prints AGENT_LISTENING once subscribed, AGENT_READY once its core runs and its liveliness
+    token is declared; exits 0 on SIGTERM or Ctrl-C. Exit 2 for bad input (unknown robot,
+    bad mission, no router, no world within --world-timeout). Example:
+
+        muster agent --id r1 --mission missions/smoke.toml --connect tcp/127.0.0.1:7447
+    """
+    with user_errors(verbose):
+        if not world_timeout > 0:
+            raise UsageError(f"--world-timeout must be > 0, got {world_timeout}")
+        run_agent(robot, mission_file, connect, strategy=strategy, robots=robots,
+                  world_timeout=world_timeout, log_file=log_file, verbose=verbose)
+
+
+def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: str = "dptss",
+              robots: int | None = None, world_timeout: float = 60.0,
+              log_file: Path | None = None, verbose: bool = False) -> None:
+    """Load, connect, run until SIGTERM/SIGINT. Raises UsageError / MissionError."""
+    from agent.core import STRATEGIES, DecisionCore
+    from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
+    from protocol.bus import BusError
+    from protocol.zenoh_bus import ZenohBus
+
+    from .inputs import load_any
+
+    _setup_logging(robot, log_file, verbose)
+    mission = load_any(str(mission_file), robots)
+    if robot not in mission.robot_by_id:
+        known = ", ".join(r.id for r in mission.robots[:12])
+        more = ", ..." if len(mission.robots) > 12 else ""
+        raise UsageError(f"--id {robot!r}: no such robot in mission {mission.id!r} "
+                         f"({known}{more}); use --robots N to resize the fleet")
+    if strategy not in STRATEGIES:
+        raise UsageError(f"--strategy {strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    core = DecisionCore(mission, robot, strategy)
+    try:
+        bus = ZenohBus(robot, mission.id, connect, lease_ms=1000)
+    except BusError as exc:
+        raise UsageError(str(exc)) from None
+    rt = AgentRuntime(core, bus, RuntimeConfig(world_timeout=world_timeout))
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: rt.stop())
+    try:
+        rt.setup()
+        _say(f"{LISTENING} {robot}")
+        if rt.wait_world():
+            rt.start()
+            _say(f"{READY} {robot}")
+            logging.getLogger("muster.agent").info("%s: started at sim %.3f (%s)", robot,
+                                                   rt.now(), strategy)
+            rt.run()
+    except NoWorld as exc:
+        raise UsageError(str(exc)) from None
+    finally:
+        bus.close()
+    fed = ", ".join(f"{k} {v}" for k, v in sorted(rt.fed.items()))
+    _say(f"{DONE} {robot} t={rt.now():.2f} published={sum(bus.stats.published.values())} "
+         f"received={sum(bus.stats.received.values())} rejected="
+         f"{sum(bus.stats.rejected.values())} events: {fed}")
+
+
+def _setup_logging(robot: str, log_file: Path | None, verbose: bool) -> None:
+    level = logging.INFO if verbose else logging.WARNING
+    fmt = f"%(asctime)s agent {robot}: %(message)s"
+    if log_file is not None:
+        log_file.parent.mkdir(parents=True, exist_ok=True)
+        logging.basicConfig(level=level, filename=str(log_file), format=fmt)
+    else:
+        logging.basicConfig(level=level, stream=sys.stderr, format=fmt)
+
+
+def _say(line: str) -> None:
+    """A status line on stdout; a reader that went away (launcher gone) is not our failure."""
+    try:
+        print(line, flush=True)
+    except BrokenPipeError:
+        pass
+
+
+def register(app: typer.Typer) -> None:
+    app.command("agent")(agent)
