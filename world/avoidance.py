@@ -60,7 +60,9 @@ def steer(pos: np.ndarray, radius: np.ndarray, vel: np.ndarray, vmax: np.ndarray
     vhat = v / np.maximum(np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2), 1e-9)[:, None]
     ahead = np.clip(-(away * vhat).sum(axis=1), 0.0, 1.0)  # 1 when the disc is straight ahead
     tang = np.stack((-away[:, 1], away[:, 0]), axis=1)
-    side = np.where((tang * vhat).sum(axis=1) < 0.0, -1.0, 1.0)[:, None]
+    # Round the side it already heads for; near head-on (|cos| < 0.3) always the same side, so
+    # the choice cannot flip from one tick to the next.
+    side = np.where((tang * vhat).sum(axis=1) < -0.3, -1.0, 1.0)[:, None]
     push = (K_AWAY * (w * w))[:, None] * away + (K_TANGENT * w * ahead)[:, None] * side * tang
     np.add.at(out, i, push * vmax[i][:, None])
     return out

@@ -6,6 +6,7 @@ the wire's `RobotState` / `ObjectState`. Slots keep attribute access cheap in th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import pymunk
@@ -53,10 +54,10 @@ class RobotBody:
     passengers: list[str] = field(default_factory=list)
     fault_stopped: bool = False
     empty: bool = False
-    # Progress watch for the stuck detector, and odometry for the battery.
-    watch_pos: Point = (0.0, 0.0)
+    # Progress watch for the stuck detector (best distance to the goal and since when), and
+    # odometry for the battery.
+    watch_best: float = math.inf
     watch_t: float = 0.0
-    detour_until: float = -1.0
     last_pos: Point = (0.0, 0.0)  # position at the last control tick
     odo_pos: Point = (0.0, 0.0)  # position at the last battery update
     odometer: float = 0.0  # metres driven

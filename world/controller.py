@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Callable
 
 import numpy as np
+import pymunk
 
 from missions.model import Mission, Point
 from protocol.messages import Command
@@ -21,7 +23,7 @@ from . import avoidance
 from .bodies import DOCK, DWELL, GOTO, IDLE, INSPECT, PUSH, RobotBody
 from .handling import Handling
 from .pushing import Pushing
-from .space import Bodies
+from .space import SOLID, Bodies
 
 WAYPOINT_TOL = 0.25  # m: intermediate waypoints are passed, not hit
 GOAL_TOL = 0.08  # m: final arrival tolerance of goto / inspect
@@ -29,7 +31,8 @@ DWELL_TOL = 0.3
 DOCK_RADIUS = 0.4  # m: a robot this close to a charger's point can dock
 ARRIVE_GAIN = 2.0  # 1/s: slow down over the last metre (no overshoot at the control rate)
 STUCK_TIME = 2.0  # s without 0.1 m of progress means stuck
-STUCK_NEAR = 1.0  # m: stuck this close to the goal counts as arrived (crowded spot)
+STUCK_NEAR = 1.0  # m: stuck this close to an occupied goal counts as arrived (crowded spot)
+CROWD_FILTER = pymunk.ShapeFilter(mask=SOLID)
 
 
 class Controller:
@@ -43,6 +46,9 @@ class Controller:
         self.box_index = {bx.id: i for i, bx in enumerate(self.boxes)}
         self.robot_index = {rb.id: i for i, rb in enumerate(self.robots)}
         self.pushing = Pushing(bodies.boxes, bodies.planners, self._follow)
+        # Whether a task is achieved (set by the sim): a robot holding a place for a finished
+        # task is idle and makes way like any other.
+        self.task_done: Callable[[str], bool] = lambda task: False
         n, m = len(self.robots), len(self.boxes)
         self.disc_radius = np.concatenate((
             np.array([r.radius for r in self.robots]),
@@ -84,7 +90,7 @@ class Controller:
                 return f"unknown box {cmd.target!r}"
             rb.mode, rb.box, rb.goal, rb.push_phase = PUSH, cmd.target, (cmd.x, cmd.y), 0
             rb.path, rb.path_goal, rb.arrived = [], None, False
-            rb.watch_pos, rb.watch_t = rb.last_pos, t
+            rb.watch_best, rb.watch_t = math.inf, t
             return None
         self._hold(rb)
         if kind == "undock":
@@ -101,7 +107,7 @@ class Controller:
         rb.mode, rb.goal, rb.tol, rb.arrived, rb.box = mode, goal, tol, False, ""
         rb.path = self.b.planners[rb.radius].path(rb.last_pos, goal)
         rb.path_goal = goal
-        rb.watch_pos, rb.watch_t, rb.detour_until = rb.last_pos, t, -1.0
+        rb.watch_best, rb.watch_t = math.inf, t
 
     # ---------------------------------------------------------------- control tick
 
@@ -173,23 +179,31 @@ class Controller:
         return (dx / d * s, dy / d * s)
 
     def _stuck(self, rb: RobotBody, p: Point, t: float) -> bool:
-        """Stuck detector: arrive if stuck near the goal, else take a sideways detour."""
-        if math.hypot(p[0] - rb.watch_pos[0], p[1] - rb.watch_pos[1]) > 0.1:
-            rb.watch_pos, rb.watch_t = p, t
+        """Stuck detector: no 0.1 m closer to the goal in STUCK_TIME. Stuck near a goal that
+        something else occupies counts as arrived (a crowded spot); otherwise a sideways
+        detour is tried."""
+        goal = rb.path[-1]
+        left = math.hypot(goal[0] - p[0], goal[1] - p[1])
+        if left < rb.watch_best - 0.1:
+            rb.watch_best, rb.watch_t = left, t
             return False
         if t - rb.watch_t < STUCK_TIME:
             return False
-        rb.watch_pos, rb.watch_t = p, t
-        goal = rb.path[-1]
-        if math.hypot(goal[0] - p[0], goal[1] - p[1]) < STUCK_NEAR and rb.mode != PUSH:
+        rb.watch_best, rb.watch_t = left, t
+        if left < STUCK_NEAR and rb.mode != PUSH and self._crowded(goal, rb):
             rb.path, rb.arrived = [], True
             return True
         tx, ty = rb.path[0]
         d = math.hypot(tx - p[0], ty - p[1]) or 1.0
-        side = self.rng.choice((-1.0, 1.0))
-        off = 0.8 * side
+        off = 0.8 * self.rng.choice((-1.0, 1.0))
         rb.path.insert(0, (p[0] - (ty - p[1]) / d * off, p[1] + (tx - p[0]) / d * off))
+        rb.watch_best = math.inf  # progress is now measured to the detour point
         return False
+
+    def _crowded(self, goal: Point, rb: RobotBody) -> bool:
+        """Is some other solid body (robot, box, obstacle) where `rb` wants to be?"""
+        query = self.b.space.point_query(goal, rb.radius + 0.3, CROWD_FILTER)
+        return any(q.shape is not None and q.shape.body is not rb.body for q in query)
 
     def _avoid(self, moving: list[int], rpos: np.ndarray, bdata: np.ndarray,
                vel: list[tuple[float, float]], pushers: dict[str, list[RobotBody]]) -> None:
@@ -230,10 +244,18 @@ class Controller:
     def _make_way(self, rpos: np.ndarray, boxes: list[list[float]],
                   vel: list[tuple[float, float]], moving: list[int],
                   pushers: dict[str, list[RobotBody]]) -> list[int]:
-        """Idle robots step aside for robots on the move and boxes being pushed; returns them."""
+        """Idle robots step aside for robots on the move and boxes being pushed; returns them.
+
+        Idle: holding still after `stop` or a `goto`, or still at a dwell/inspect place or
+        behind a box whose task is achieved. Robots working on an open task hold their ground.
+        """
+        done = self.task_done
+        busy = set(moving)
         idle = [i for i, rb in enumerate(self.robots)
-                if not (rb.carrier or rb.stopped or rb.docked)
-                and (rb.mode == IDLE or (rb.mode == GOTO and rb.arrived))]
+                if i not in busy and not (rb.carrier or rb.stopped or rb.docked)
+                and (rb.mode == IDLE or (rb.mode == GOTO and rb.arrived)
+                     or (rb.mode in (DWELL, INSPECT, PUSH) and (rb.arrived or rb.mode == PUSH)
+                         and (not rb.task or done(rb.task))))]
         if not idle:
             return []
         centres, radii, heads = [], [], []

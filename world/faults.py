@@ -9,6 +9,8 @@ and drive force by `value`, which is how a weakened pusher is modelled.
 
 from __future__ import annotations
 
+import math
+
 from protocol.messages import Fault
 
 from .bodies import DOCK, DWELL, GOTO, INSPECT
@@ -67,7 +69,8 @@ def _displace(bodies: Bodies, handling: Handling, fault: Fault) -> str | None:
         if rb.carrier:
             handling.alight(rb)
         rb.ctrl.position = pos
-        rb.last_pos = rb.odo_pos = rb.watch_pos = pos
+        rb.last_pos = rb.odo_pos = pos
+        rb.watch_best = math.inf
         rb.docked, rb.push_phase = "", 0
         if rb.mode in (GOTO, DOCK, DWELL, INSPECT) and rb.path_goal is not None:
             # The controller still has its goal: it drives back from the new spot.

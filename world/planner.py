@@ -24,7 +24,9 @@ class Planner:
 
     def __init__(self, width: float, height: float, obstacles: tuple[Rect, ...], radius: float):
         m = radius + CLEARANCE
+        self.width, self.height, self.radius = width, height, radius
         self.rects = [inflate(o, m) for o in obstacles]
+        self.tight = [inflate(o, radius) for o in obstacles]
         self.bounds = (m, m, width - m, height - m)
         self.nodes: list[Point] = []
         for r in self.rects:
@@ -45,6 +47,13 @@ class Planner:
     def _in_bounds(self, p: Point) -> bool:
         x0, y0, x1, y1 = self.bounds
         return x0 <= p[0] <= x1 and y0 <= p[1] <= y1
+
+    def fits(self, p: Point) -> bool:
+        """A disc of this planner's radius fits at `p`: inside the walls, off every obstacle
+        (touching allowed, no clearance)."""
+        r = self.radius + 0.01
+        return (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r
+                and not any(strictly_inside(o, *p) for o in self.tight))
 
     def clear(self, a: Point, b: Point) -> bool:
         """No inflated obstacle's interior lies on a-b (those containing an endpoint are ignored,

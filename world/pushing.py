@@ -21,10 +21,12 @@ from .planner import Planner
 ARRIVE_GAIN = 2.0  # 1/s, as the controller's
 PUSH_SPEED = 0.6  # fraction of max speed while pushing
 PUSH_DONE = 0.06  # m: the box is this close to its goal point along both of its axes
-FACE_SWITCH = 1.3  # switch faces once the other axis has this much more way to go
+FACE_SWITCH = 3.0  # switch faces early only when another has this much more way to go
 PUSH_GAP = 0.04  # m between co-pushers side by side
 CONTACT_TOL = 0.06  # m: a pusher this close to its box (or to the pusher ahead) is in contact
 REPLAN_SHIFT = 0.5  # m: re-plan an approach when its target moved this much
+ARRIVED = 1.0  # m behind the face: a pusher this close is at the box
+SHIFTS = (0.0, 0.1, -0.1, 0.2, -0.2, 0.3, -0.3, 0.45, -0.45)  # m, tried to fit a row of slots
 
 Follow = Callable[[RobotBody, Point, float], tuple[float, float]]
 
@@ -42,31 +44,40 @@ class Pushing:
     def begin_tick(self) -> None:
         self.plans = {}
 
-    def _face(self, bx: BoxBody, row: list[float], goal: Point) -> tuple[float, ...]:
+    def _face(self, bx: BoxBody, row: list[float], goal: Point, radius: float) -> tuple[float, ...]:
         """The face the pushers of `bx` press on, chosen once per tick for all of them.
 
         A box is pushed square on one face, along that face's inward normal (pushing a corner
         or a slanted face makes the pushers slide off and the box spin), so it travels to its
-        goal in a staircase: along one box axis, then the other. The face in use is kept until
-        the other axis has clearly more way to go (hysteresis), so pushers do not keep walking
-        round the box. Returns (dx, dy) the push direction, h the box's half extent along it,
-        w across it, and the way left along it.
+        goal in a staircase: along one box axis, then the other. Only faces the pushers can get
+        behind count (not against a wall or an obstacle), the way along a face stops at the
+        walls, and the face in use is kept until its way is used up (or another has far more
+        to go), so pushers walk round the box as seldom as possible. Returns (dx, dy) the push direction, h the box's half extent along it, w
+        across it, and the way left along it.
         """
         bpx, bpy, _, _, ang = row
         ca, sa = math.cos(ang), math.sin(ang)
         gx, gy = goal[0] - bpx, goal[1] - bpy
         comps = (gx * ca + gy * sa, -gx * sa + gy * ca)  # goal offset in the box frame
-        ways = (comps[0], comps[1], -comps[0], -comps[1])  # way left along +x, +y, -x, -y
-        best = max(range(4), key=ways.__getitem__)
-        cur = self.faces.get(bx.id, best)
-        if best != cur and (ways[best] > FACE_SWITCH * ways[cur] or ways[cur] < PUSH_DONE):
-            cur = best
-        self.faces[bx.id] = cur
-        axis_x = cur % 2 == 0
-        sign = 1.0 if cur < 2 else -1.0
-        dx, dy = (ca * sign, sa * sign) if axis_x else (-sa * sign, ca * sign)
         hw, hh = bx.half
-        return dx, dy, (hw if axis_x else hh), (hh if axis_x else hw), ways[cur]
+        faces = []  # (way left, k, dx, dy, h, w) for +x, +y, -x, -y
+        for k in range(4):
+            axis_x = k % 2 == 0
+            sign = 1.0 if k < 2 else -1.0
+            dx, dy = (ca * sign, sa * sign) if axis_x else (-sa * sign, ca * sign)
+            h, w = (hw, hh) if axis_x else (hh, hw)
+            way = min(sign * comps[k % 2], self._room(bpx, bpy, dx, dy, math.hypot(hw, hh)))
+            faces.append((way, k, dx, dy, h, w))
+        usable = [f for f in faces if self._reachable(bpx, bpy, f, radius)]
+        best = max(usable or faces)
+        cur = faces[self.faces.get(bx.id, best[1])]
+        if cur not in usable and usable:
+            cur = best
+        elif best is not cur and (best[0] > FACE_SWITCH * cur[0] or cur[0] < PUSH_DONE):
+            cur = best
+        self.faces[bx.id] = cur[1]
+        way, _, dx, dy, h, w = cur
+        return dx, dy, h, w, way
 
     def _plan(self, bx: BoxBody, row: list[float], group: list[RobotBody]) -> tuple:
         """Face and slots of one box's pushers, once per tick (cached until the next tick).
@@ -75,24 +86,65 @@ class Pushing:
         row is ordered across the face, so two pushers never have to swap places to get to
         their slots.
         """
-        face = self._face(bx, row, group[0].goal)
-        ux, uy, h, w, _ = face
         r = max(rb.radius for rb in group)
+        face = self._face(bx, row, group[0].goal, r)
+        ux, uy, h, w, _ = face
         spacing = 2.0 * r + PUSH_GAP
-        per_row = int(2.0 * w / spacing) + 1
+        # Centres may sit a little past the face edges (half a radius): still a square push.
+        per_row = int((2.0 * w + r) / spacing) + 1
         nx, ny = -uy, ux
         rel = [((rb.last_pos[0] - row[0]) * ux + (rb.last_pos[1] - row[1]) * uy,
                 (rb.last_pos[0] - row[0]) * nx + (rb.last_pos[1] - row[1]) * ny, rb.id)
                for rb in group]
         rel.sort(key=lambda a: (-a[0], a[2]))  # nearest the face first
         slots: dict[str, tuple[float, float]] = {}  # robot -> (lateral offset, back distance)
-        first = min(per_row, len(group))
+        # The first row is centred on the pushers already there, so the first to arrive
+        # pushes the middle of the face, not a corner (a lone off-centre pusher would only
+        # spin a box it cannot move).
+        here = sum(1 for a in rel if -(h + r + ARRIVED) < a[0] < 0.0 and abs(a[1]) < w + r + ARRIVED)
+        first = min(per_row, max(1, here) if here < len(group) else len(group))
         laterals = [(c - (first - 1) / 2.0) * spacing for c in range(first)]
-        for k in range(0, len(rel), per_row):
-            row_members = sorted(rel[k:k + per_row], key=lambda a: (a[1], a[2]))
+        laterals = self._fit(row, ux, uy, h + r + 0.02, laterals, w + 0.5 * r, r)
+        for k in range(0, len(rel), first):  # rows of `first`; latecomers queue behind
+            row_members = sorted(rel[k:k + first], key=lambda a: (a[1], a[2]))
             for col, (_, _, rid) in enumerate(row_members):
-                slots[rid] = (laterals[col], h + r + 0.02 + (k // per_row) * spacing)
+                slots[rid] = (laterals[col], h + r + 0.02 + (k // first) * spacing)
         return face, spacing, slots
+
+    def _room(self, x: float, y: float, dx: float, dy: float, extent: float) -> float:
+        """How far the box can travel along (dx, dy) before it meets a wall (a rotated box
+        pushed along its own axis may head for a wall short of the goal's projection)."""
+        planner = next(iter(self.planners.values()))
+        room = math.inf
+        for p, d, hi in ((x, dx, planner.width), (y, dy, planner.height)):
+            if d > 1e-9:
+                room = min(room, (hi - extent - p) / d)
+            elif d < -1e-9:
+                room = min(room, (extent - p) / d)
+        return max(room, 0.0)
+
+    def _reachable(self, bpx: float, bpy: float, f: tuple, radius: float) -> bool:
+        """Can a pusher get behind face `f` (somewhere along it, not in a wall or obstacle)?"""
+        _, _, dx, dy, h, w = f
+        planner = self.planners[radius]
+        cx, cy = bpx - dx * (h + radius + 0.02), bpy - dy * (h + radius + 0.02)
+        limit = w + 0.5 * radius
+        return any(planner.fits((cx - dy * sh, cy + dx * sh)) for sh in SHIFTS if abs(sh) <= limit)
+
+    def _fit(self, row: list[float], ux: float, uy: float, back: float, laterals: list[float],
+             limit: float, r: float) -> list[float]:
+        """Shift the first row sideways (within `limit` of the face centre) until every slot
+        is reachable, e.g. a box pushed along a wall: no slot inside the wall."""
+        planner = self.planners[r]
+        nx, ny = -uy, ux
+        bx, by = row[0] - ux * back, row[1] - uy * back
+        for shift in SHIFTS:
+            moved = [lat + shift for lat in laterals]
+            if abs(moved[0]) > limit or abs(moved[-1]) > limit:
+                continue
+            if all(planner.fits((bx + nx * lat, by + ny * lat)) for lat in moved):
+                return moved
+        return laterals
 
     def velocity(self, rb: RobotBody, p: Point, boxes: list[list[float]],
                  group: list[RobotBody], t: float) -> tuple[float, float]:
@@ -128,7 +180,7 @@ class Pushing:
                                       (ax, ay), t)
         gap = box_gap(p, (bpx, bpy), math.cos(ang), math.sin(ang), bx.half) - r
         rb.pushing = gap <= CONTACT_TOL + back - (h + r + 0.02)
-        s = vmax * PUSH_SPEED * min(1.0, max(0.25, way / 0.6))
+        s = vmax * PUSH_SPEED * min(1.0, max(0.15, way / 0.8))  # ease in: no overshoot
         c = max(-0.5, min(0.5, 2.0 * (lateral - lat))) * vmax
         return (ux * s + nx * c, uy * s + ny * c)
 

@@ -50,6 +50,7 @@ class WorldSim:
         self.bodies = build(mission)
         self.controller = Controller(mission, self.bodies, self.rng)
         self.tasks = TaskBook(mission, self.bodies, dict(duration_scale or {}))
+        self.controller.task_done = self.tasks.achieved
         self.steps = 0
         self.rejected: Counter[str] = Counter()  # refused commands/faults by reason
         self.last_refusal: dict[str, str] = {}  # robot -> why its last command was refused

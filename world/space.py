@@ -25,7 +25,7 @@ from .planner import Planner
 G = 9.81  # m/s^2
 DT = 1.0 / 120.0  # physics step, sim seconds
 WALL_RADIUS = 0.05
-ROBOT_FRICTION = 0.3  # surface (Coulomb) friction between shapes, not ground friction
+ROBOT_FRICTION = 0.0  # surface friction of robot shapes (pymunk multiplies the two shapes')
 BOX_FRICTION = 0.4
 
 # Collision categories: items never collide (they lie on the ground or ride in a gripper);
@@ -103,7 +103,7 @@ def _robot(space: pymunk.Space, mission: Mission, robot_id: str) -> RobotBody:
     return RobotBody(id=robot_id, type=rtype, body=body, shape=shape, ctrl=ctrl, motor=motor,
                      radius=rtype.radius, caps=dict(rtype.capabilities),
                      battery=rtype.battery.capacity, heading=theta,
-                     watch_pos=(x, y), last_pos=(x, y), odo_pos=(x, y), goal=(x, y))
+                     last_pos=(x, y), odo_pos=(x, y), goal=(x, y))
 
 
 def _box(space: pymunk.Space, box_id: str, pos, size, mass: float, mu: float) -> BoxBody:

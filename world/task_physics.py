@@ -29,7 +29,7 @@ from .space import Bodies
 
 BLOCK_TIME = 2.0  # s of pushing without the box moving
 BLOCK_MOVE = 0.05  # m
-VISIT_RADIUS = 0.3  # m
+VISIT_RADIUS = 0.5  # m: a camera sees a point from this close (its centre within)
 
 
 def presence_radius(reqno: int) -> float:
