@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from missions.model import Mission, Point, Task
 from protocol.messages import Auction, Status
 
-from .coalition import LIVE_STATES, Coalition, auction_order
+from .coalition import LIVE_STATES, Coalition, auction_order, robot_sort_key
 
 
 @dataclass
@@ -64,9 +64,15 @@ class Beliefs:
         self.coalitions: dict[str, Coalition] = {}  # auction id -> coalition
         self.version = 0  # bumped on every change that can alter a decision
         self.world_time = 0.0  # latest world time stamp seen (task events)
+        self.alive_version = 0  # bumped when a robot joins or is lost
         self._index_version = -1
         self._live: dict[str, Coalition] = {}
         self._members: dict[str, list[Coalition]] = {}
+        self._busy: frozenset[str] | None = None
+        self._free_key: tuple | None = None
+        self._free: tuple[str, ...] = ()
+        self._alive_order: tuple[str, ...] = ()
+        self._alive_order_key = -1
 
     # ---------------------------------------------------------------- tasks
     def achieved(self, task_id: str) -> bool:
@@ -95,6 +101,7 @@ class Beliefs:
             return False
         self.alive.add(robot)
         self.version += 1
+        self.alive_version += 1
         return True
 
     def peer_lost(self, robot: str) -> bool:
@@ -102,6 +109,7 @@ class Beliefs:
             return False
         self.alive.discard(robot)
         self.version += 1
+        self.alive_version += 1
         return True
 
     def update_peer(self, st: Status, now: float) -> None:
@@ -115,13 +123,12 @@ class Beliefs:
     def add_auction(self, a: Auction, auctioneer: str, now: float) -> OpenAuction:
         oa = OpenAuction(a.task, a.auction_id, auctioneer, a.cost, a.deadline, a.roles, now)
         self.auctions.setdefault(a.task, {})[a.auction_id] = oa
-        self.version += 1
+        # No version bump: an open auction changes no plan or matching, only who answers it.
         return oa
 
     def drop_auction(self, task: str, auction_id: str) -> None:
         per = self.auctions.get(task)
         if per and per.pop(auction_id, None) is not None:
-            self.version += 1
             if not per:
                 del self.auctions[task]
 
@@ -146,6 +153,7 @@ class Beliefs:
             for r in c.members:
                 members.setdefault(r, []).append(c)
         self._live, self._members = live, members
+        self._busy = None
 
     def coalitions_for(self, task_id: str) -> list[Coalition]:
         return [c for c in self.coalitions.values() if c.task == task_id and c.live]
@@ -159,9 +167,24 @@ class Beliefs:
         self._reindex()
         return [c for c in self._members.get(robot, ()) if c.live and robot in c.members]
 
-    def busy_robots(self) -> set[str]:
+    def busy_robots(self) -> frozenset[str]:
         self._reindex()
-        return {r for r, cs in self._members.items() if any(c.state in LIVE_STATES for c in cs)}
+        if self._busy is None:
+            self._busy = frozenset(r for r, cs in self._members.items()
+                                   if any(c.state in LIVE_STATES for c in cs))
+        return self._busy
+
+    def free_robots(self) -> tuple[str, ...]:
+        """Alive robots in no live coalition, in robot-id order (cached per belief version)."""
+        key = (self.version, self.alive_version)
+        if self._free_key != key:
+            busy = self.busy_robots()
+            if self._alive_order_key != self.alive_version:
+                self._alive_order = tuple(sorted(self.alive, key=robot_sort_key))
+                self._alive_order_key = self.alive_version
+            self._free = tuple(r for r in self._alive_order if r not in busy)
+            self._free_key = key
+        return self._free
 
     def in_execution(self, task_id: str) -> bool:
         """'In execution' in the paper's sense: some coalition owns it or an auction is open."""

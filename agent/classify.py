@@ -28,23 +28,37 @@ def role_slots(task: Task) -> list[int]:
 
 
 def can_fill(mission: Mission, task: Task, robots: list[str]) -> bool:
-    """True when `robots` can fill every role of `task`, one role per robot."""
-    slots = role_slots(task)
-    if len(slots) > len(robots):
+    """True when `robots` can fill every role of `task`, one role per robot.
+
+    Robots of one type are interchangeable, so this is a flow from roles (their counts) to robot
+    types (how many of them are in `robots`): counted directly when no type can fill two roles,
+    else a max-flow on that small graph.
+    """
+    need = sum(r.count for r in task.roles)
+    if need > len(robots):
         return False
-    if len(task.roles) == 1:
-        caps = task.roles[0].caps
-        return sum(mission.robot_type(r).has_all(caps) for r in robots) >= task.roles[0].count
-    g = nx.Graph()
-    slot_nodes = [("s", i) for i in range(len(slots))]
-    g.add_nodes_from(slot_nodes)
+    per_type: dict[str, int] = {}
     for r in robots:
-        rt = mission.robot_type(r)
-        for i, role in enumerate(slots):
-            if rt.has_all(task.roles[role].caps):
-                g.add_edge(("s", i), ("r", r))
-    matching = nx.bipartite.hopcroft_karp_matching(g, top_nodes=slot_nodes)
-    return all(s in matching for s in slot_nodes)
+        t = mission.robot_by_id[r].type
+        per_type[t] = per_type.get(t, 0) + 1
+    fits = {t: [i for i, role in enumerate(task.roles) if mission.robot_types[t].has_all(role.caps)]
+            for t in per_type}
+    if all(len(f) <= 1 for f in fits.values()):
+        have = [0] * len(task.roles)
+        for t, f in fits.items():
+            if f:
+                have[f[0]] += per_type[t]
+        return all(h >= role.count for h, role in zip(have, task.roles))
+    g = nx.DiGraph()
+    for i, role in enumerate(task.roles):
+        g.add_edge("src", ("role", i), capacity=role.count)
+    for t, f in fits.items():
+        for i in f:
+            g.add_edge(("role", i), ("type", t))
+        g.add_edge(("type", t), "sink", capacity=per_type[t])
+    if "sink" not in g:
+        return False
+    return nx.maximum_flow_value(g, "src", "sink") >= need
 
 
 class Classifier:
@@ -64,6 +78,7 @@ class Classifier:
         self._alive_seen: frozenset[str] = frozenset()
         self._dirty: set[str] = set(beliefs.tasks)
         self._critical_key: tuple | None = None
+        self.version = 0  # bumped whenever some task changes class
         self._critical: list[tuple[str, float]] = []
 
     def touch(self, task_id: str) -> None:
@@ -80,7 +95,10 @@ class Classifier:
             self._executable.clear()
             self._dirty.update(self.b.tasks)
         for tid in self._dirty:
-            self.cls[tid] = self._classify(tid)
+            c = self._classify(tid)
+            if self.cls.get(tid) != c:
+                self.cls[tid] = c
+                self.version += 1
         self._dirty.clear()
         return self.cls
 
@@ -134,14 +152,16 @@ def critical_list(beliefs: Beliefs, classifier: Classifier) -> list[tuple[str, f
 
     For a task with several roles P is taken over its tightest role. Cached per belief version.
     """
-    key = (beliefs.version, len(beliefs.alive))
+    classifier.refresh()
+    key = (classifier.version, beliefs.alive_version)
     if classifier._critical_key == key:
         return classifier._critical
+    eligible = classifier.eligible()
     m = beliefs.mission
     alive = sorted(beliefs.alive)
     capable: dict[tuple[str, ...], int] = {}
     out: list[tuple[str, float]] = []
-    for tid in classifier.eligible():
+    for tid in eligible:
         task = beliefs.tasks[tid].task
         p = 0.0
         for role in task.roles:

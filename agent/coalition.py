@@ -9,6 +9,7 @@ time and then disbands (DESIGN.md §5 contingencies).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 # state -> states it may move to. `done` and `disbanded` are terminal.
 TRANSITIONS: dict[str, tuple[str, ...]] = {
@@ -88,6 +89,7 @@ def auction_order(cost: float, auctioneer: str) -> tuple[float, str]:
     return (round(cost, 9), robot_sort_key(auctioneer))
 
 
+@lru_cache(maxsize=65536)
 def robot_sort_key(robot: str) -> str:
     """Order robot ids naturally (r2 before r10) for every deterministic tie-break."""
     head = robot.rstrip("0123456789")

@@ -9,6 +9,7 @@ never sleeps and never touches a socket; the same events in the same order give 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import replace
 
 from missions.model import Mission, Task
@@ -55,10 +56,13 @@ class DecisionCore:
         self.round: Round | None = None
         self.pending: tuple[str, str, float] | None = None  # (task, auction id, forget at)
         self.waiting: tuple[str, float] | None = None  # (task, take the lead at)
-        self.backoff: dict[str, float] = {}  # task -> do not auction before
+        # task -> (not before, belief version then): a failed round is retried once something
+        # changed (and the short backoff passed), or after the long retry period regardless.
+        self.backoff: dict[str, tuple[float, int]] = {}
         self.controllers: dict[str, Controller] = {}  # coalition auction id -> controller
         self.queued: list[str] = []  # coalition ids joined for after the current task
         self._early: dict[str, list[tuple[str, Join | Leave]]] = {}  # before their award
+        self._listening: set[tuple[str, str]] = set()  # (family, task) subscriptions asked for
         self._deferred: dict[str, OpenAuction] = {}  # calls for bids newer than our world view
         self._bases: dict[str, float] = {}
         self.started = False
@@ -69,12 +73,29 @@ class DecisionCore:
         self._wake_at = math.inf
         self._out: list[Action] = []
         self._local = 0  # bumped when this robot's own protocol state changes
+        self._mine_key: tuple | None = None
+        self._mine: list[Coalition] = []
         self.decisions = 0
 
     # ================================================================== entry point
     def handle(self, ev: Event) -> list[Action]:
         """Feed one event; returns the actions to carry out, in order."""
+        return self.handle_many((ev,))
+
+    def handle_many(self, events: "Iterable[Event]") -> list[Action]:
+        """Feed events that arrived together (same loop turn): each is applied in order, then
+        the robot decides once. Equivalent to feeding them one by one, minus the intermediate
+        decisions nobody could have acted on."""
         self._out = []
+        need = False
+        for ev in events:
+            need = self._ingest(ev) or need
+        if self.started and need:
+            self._decide()
+        return self._out
+
+    def _ingest(self, ev: Event) -> bool:
+        """Apply one event; True when it may change what this robot decides."""
         self.now = ev.now
         before = (self.b.version, self._local)
         match ev:
@@ -95,10 +116,7 @@ class DecisionCore:
             case Tick():
                 pass
         # Bids for other robots' rounds, statuses and the like change nothing we decide on.
-        if self.started and (not isinstance(ev, PeerMessage)
-                             or before != (self.b.version, self._local)):
-            self._decide()
-        return self._out
+        return not isinstance(ev, PeerMessage) or before != (self.b.version, self._local)
 
     def _emit(self, body: Body) -> None:
         self._out.append(Publish(body))
@@ -200,7 +218,7 @@ class DecisionCore:
             if self.pending and self.pending[1] == a.auction_id:
                 self.pending = None
                 if self.b.winning_auction(a.task) is None:  # it failed: do not retry at once
-                    self.backoff[a.task] = self.now + self.config.retry_backoff
+                    self._back_off(a.task)
             return
         if self.b.achieved(a.task):
             return
@@ -246,12 +264,48 @@ class DecisionCore:
         if dec.bids and self.pending is not None and self.pending[1] != oa.auction_id:
             dec = replace(dec, role=-1, reason="busy")
         if dec.bids:
+            self._listen("join", oa.task, True)  # a possible member: hear the others join
             self._emit(Bid(task=oa.task, auction_id=oa.auction_id, role=dec.role,
                            cost=min(dec.cost, 1e8)))
             self.pending = (oa.task, oa.auction_id,
                             max(oa.deadline, self.now) + self.config.award_timeout)
         else:
             self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason=dec.reason or "other"))
+
+    def _listen(self, family: str, task: str, on: bool) -> None:
+        key = (family, task)
+        if on and key not in self._listening:
+            self._listening.add(key)
+            self._out.append(Listen(task, True, family))
+        elif not on and key in self._listening:
+            self._listening.discard(key)
+            self._out.append(Listen(task, False, family))
+
+    def _drop_stale_listens(self) -> None:
+        """Stop hearing a task's joins once it can no longer concern us."""
+        for family, task in list(self._listening):
+            if family != "join":
+                continue
+            if (self.round and self.round.task == task) or (self.pending and
+                                                            self.pending[0] == task):
+                continue
+            c = self.b.live_coalition(task)
+            if c is None or self.me not in c.members:
+                self._listen("join", task, False)
+
+    def _back_off(self, task: str) -> None:
+        self.backoff[task] = (self.now + self.config.retry_backoff, self.b.version)
+
+    def _may_retry(self, task: str) -> bool:
+        entry = self.backoff.get(task)
+        if entry is None:
+            return True
+        until, version = entry
+        if self.now >= until + self.config.retry_period or \
+                (self.now >= until and self.b.version != version):
+            del self.backoff[task]
+            return True
+        return False
 
     def _grr_prefers(self, other: str, mine: str) -> bool:
         """Greatest Resource Requirement first between auctions for different tasks."""
@@ -280,7 +334,8 @@ class DecisionCore:
         deadline = self.now + self.config.auction_timeout
         a = Auction(task=task_id, auction_id=aid, roles=roles, deadline=deadline, cost=cost,
                     basis=self.b.world_time)
-        self._out.append(Listen(task_id, True))
+        self._listen("bid", task_id, True)
+        self._listen("join", task_id, True)
         self._emit(a)
         self.b.add_auction(a, self.me, self.now)
         self.cls.touch(task_id)
@@ -299,7 +354,7 @@ class DecisionCore:
         if r is None:
             return
         self.round = None
-        self._out.append(Listen(r.task, False))
+        self._listen("bid", r.task, False)
         self._emit(Auction(task=r.task, auction_id=r.auction_id, roles=r.roles,
                            deadline=r.deadline, cost=0.0, cancel=True))
         self.b.drop_auction(r.task, r.auction_id)
@@ -311,10 +366,10 @@ class DecisionCore:
         chosen = r.award(self.mission, self.b.alive)
         if chosen is None or self.b.achieved(r.task):
             self._cancel_round()
-            self.backoff[r.task] = self.now + self.config.retry_backoff
+            self._back_off(r.task)
             return
         self.round = None
-        self._out.append(Listen(r.task, False))
+        self._listen("bid", r.task, False)
         if r.recruit:
             c = self.b.live_coalition(r.task)
             if c is None:
@@ -414,7 +469,12 @@ class DecisionCore:
         """Synchronised start: the task begins once every role is filled and present."""
         if not c.live:
             return
-        if c.state != "executing" and c.complete(self._required(c.task)) and c.all_ready():
+        # A coalition whose task the world already saw started (it lost a member and recruited)
+        # resumes as soon as it is complete again: a late joiner cannot have heard the original
+        # members' ready announcements, and need not wait for them.
+        resumed = self.b.tasks[c.task].started_at >= 0
+        if c.state != "executing" and c.complete(self._required(c.task)) and (
+                c.all_ready() or resumed):
             c.move("executing", self.now)
             self.b.version += 1
         if c.state == "executing" and self.me in c.members:
@@ -492,7 +552,12 @@ class DecisionCore:
                     self._announce_ready(c)
 
     def _my_coalitions(self) -> list[Coalition]:
-        return sorted(self.b.commitments(self.me), key=lambda c: (c.formed_at, c.auction_id))
+        key = (self.b.version, self._local)
+        if self._mine_key != key:
+            self._mine = sorted(self.b.commitments(self.me),
+                                key=lambda c: (c.formed_at, c.auction_id))
+            self._mine_key = key
+        return [c for c in self._mine if c.live and self.me in c.members]
 
     # ================================================================== decisions
     def _decide(self) -> None:
@@ -506,6 +571,8 @@ class DecisionCore:
         if self._deferred:
             self._answer_deferred()
         self._lead_coalitions()
+        if self._listening:
+            self._drop_stale_listens()
         if not self._my_coalitions() and self.round is None and self.pending is None:
             self._select()
         self._status()
@@ -514,7 +581,7 @@ class DecisionCore:
     def _select(self) -> None:
         now = self.now
         sel = self.strategy.select(now)
-        if sel is None or self.backoff.get(sel.task, -math.inf) > now:
+        if sel is None or not self._may_retry(sel.task):
             self.waiting = None
             return
         if self.b.winning_auction(sel.task) is not None or \
@@ -538,7 +605,7 @@ class DecisionCore:
             if c.state == "short":
                 if now - c.short_since >= self.config.recruit_timeout:
                     self._disband(c, reason="disband", announce=True)
-                elif self.round is None and self.backoff.get(c.task, -math.inf) <= now:
+                elif self.round is None and self._may_retry(c.task):
                     self._open(c.task, recruit_for=c)
             elif (c.state == "executing" and task.time_limit is not None
                   and c.started_at >= 0 and now - c.started_at > task.time_limit):
@@ -586,7 +653,7 @@ class DecisionCore:
         sig = (state, task, role)
         period = self.config.status_period
         due = period > 0 and self.now >= self._next_status
-        if sig == self._status_sig and not due:
+        if not due and (sig == self._status_sig or not self.config.status_on_change):
             return
         self._status_sig = sig
         if period > 0:
@@ -613,7 +680,8 @@ class DecisionCore:
         times += [oa.deadline for oa in self._deferred.values()]
         if self.config.status_period > 0:
             times.append(self._next_status)
-        times += [t for t in self.backoff.values() if t > now]
+        for t, _ in self.backoff.values():
+            times += [t, t + self.config.retry_period]
         for c in self._my_coalitions():
             if c.leader == self.me and c.state == "short":
                 times.append(c.short_since + self.config.recruit_timeout)

@@ -127,12 +127,10 @@ class Dptss(Strategy):
         """The tasks due now matched to the free robots, in schedule order (deterministic)."""
         plan = self.current_plan(now)
         b = self.view.beliefs
-        key = (id(plan), round(now, 9), b.version, len(b.alive))
+        key = (id(plan), round(now, 9), b.version, b.alive_version)
         if key != self._assign_key or self._assign is None:
-            busy = b.busy_robots()
-            free = tuple(sorted((r for r in b.alive if r not in busy), key=robot_sort_key))
-            owned = tuple(sorted(t for t, s in b.tasks.items()
-                                 if not s.achieved and b.live_coalition(t) is not None))
+            free = b.free_robots()
+            owned = tuple(t for t in plan.tasks if b.live_coalition(t) is not None)
             short = tuple(sorted((c.task, tuple(sorted(c.members)))
                                  for c in b.coalitions.values() if c.state == "short"))
             shared = (id(plan), round(now, 9), free, owned, short, b.mission.id)
@@ -177,12 +175,11 @@ class Dptss(Strategy):
     # ------------------------------------------------------------------ Algorithm 2 and 3
     def select(self, now: float) -> Selection | None:
         v = self.view
-        critical = critical_list(v.beliefs, v.classifier)
         mine = self.assignment(now).task_of(v.me)
         if mine is None:
             return None
         tid, _ = mine
-        if not self._capacity_allows(tid, critical):
+        if not self._capacity_allows(tid, critical_list(v.beliefs, v.classifier)):
             return None
         return Selection(tid, lead=self.assignment(now).lead_of(tid) == v.me)
 

@@ -90,12 +90,15 @@ class WakeUp:
 
 @dataclass(frozen=True)
 class Listen:
-    """Start (on=True) or stop listening to the bids of one task: only an auctioneer needs
-    them, so bids are not broadcast to every robot. The runtime must subscribe before it
-    publishes the actions that follow."""
+    """Start (on=True) or stop listening to one task's `bid/<task>/*` or `join/<task>/*` keys.
+
+    Only an auctioneer needs a task's bids, and only the robots that bid (the possible members)
+    need its joins, so those are not broadcast to every robot. The runtime must subscribe
+    before it carries out the actions that follow."""
 
     task: str
     on: bool
+    family: str = "bid"  # "bid" | "join"
 
 
 Action = Publish | WakeUp | Listen

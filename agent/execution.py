@@ -16,6 +16,17 @@ from missions.model import Mission, Point, Task, distance
 from protocol.messages import Command
 
 ARRIVE_TOLERANCE = 0.35  # metres: close enough to count as arrived
+# Every member of a coalition approaches the same point, so all but the first find it taken
+# and the world stops them nearby (world/controller.py STUCK_NEAR: a crowded spot). A body
+# stopped within crowd_near(task) of its approach point has therefore arrived, for the task
+# types whose work command places the body itself (push: behind a box face; dwell: anywhere
+# within the world's presence radius 0.75 + 0.5 sqrt(reqno), the same formula), so being a
+# little off costs nothing; a grip still needs the exact spot.
+SELF_PLACING = ("push", "dwell")
+
+
+def crowd_near(task: Task) -> float:
+    return 0.75 + 0.5 * math.sqrt(max(1, task.reqno))
 PUSH_STANDOFF = 0.15  # metres between the robot's rim and the box side it pushes
 
 
@@ -90,8 +101,13 @@ class Controller:
         return start
 
     def _arrived(self, body: Body) -> bool:
-        return self.goal is None or (distance(body.pos, self.goal) <= ARRIVE_TOLERANCE
-                                     and not body.moving)
+        if self.goal is None:
+            return True
+        if body.moving:
+            return False
+        d = distance(body.pos, self.goal)
+        return d <= ARRIVE_TOLERANCE or (self.phase == "approach" and self.task.type in
+                                         SELF_PLACING and d <= crowd_near(self.task))
 
     def _steps(self) -> list[tuple[str, Point | None]]:
         """(command kind, point to reach before the next step) for the task's type."""

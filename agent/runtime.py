@@ -14,10 +14,13 @@ actions are carried out at once:
 - liveliness of other robots: `PeerJoined` / `PeerLost`;
 - wake-ups the core asked for, and a periodic tick: `Tick`.
 
-Start-up order: subscribe everything (events that arrive early are held back), wait for the
-first world time, ask every peer and the world for their snapshots (a restarted robot rebuilds
-its beliefs from them), start the core, answer `snapshot/<robot>` queries, and only then
-declare the liveliness token: whoever sees the token can reach a running core.
+Start-up order: subscribe everything and watch liveliness, then declare the liveliness token
+(from then on nothing sent to this robot is lost: what arrives before its core runs is held and
+fed right after the start); wait for the first world time; ask every peer and the world for
+their snapshots (a restarted robot rebuilds its beliefs from them); start the core with the
+peers already known, as `muster sim` does; only then answer `snapshot/<robot>` queries, so no
+one ever reads the beliefs of a core that has not started. A launcher that starts the world
+after every robot's token is up thus starts every core at about sim time 0 knowing its team.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
+from protocol.keys import check_id
 from protocol.messages import Envelope, Snapshot, TaskEvent, WorldState
 
 from .bodyfeed import BodyFeed
@@ -40,8 +44,11 @@ from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, P
 
 log = logging.getLogger("muster.agent")
 
-# The protocol families every robot hears; bids are delivered only to their auctioneer.
-FAMILIES = ("status", "intent", "auction", "award", "join", "leave", "task")
+# Families the core asks for per task with `Listen` (bids go only to their auctioneer; joins,
+# when the core has `Listen.family`, only to the possible members); every robot hears the rest.
+ON_DEMAND = ("bid", "join") if "family" in Listen.__dataclass_fields__ else ("bid",)
+FAMILIES = tuple(f for f in ("status", "intent", "auction", "award", "join", "leave", "task")
+                 if f not in ON_DEMAND)
 
 
 class NoWorld(Exception):
@@ -82,7 +89,7 @@ class AgentRuntime:
         self._stop = False
         # Events that arrived before the start: (liveliness?, event for a given now).
         self._held: list[tuple[bool, Callable[[float], Event]]] = []
-        self._bids: dict[str, Subscription] = {}
+        self._listening: dict[tuple[str, str], Subscription] = {}  # (family, task)
         self._subs: list[Subscription] = []
         self._wake_at = math.inf
         self._next_tick = 0.0
@@ -94,13 +101,15 @@ class AgentRuntime:
     # ------------------------------------------------------------------ start-up
 
     def setup(self) -> None:
-        """Subscribe to the world, the peers' families and liveliness (no token yet)."""
+        """Subscribe to the world, the peers' families and liveliness, then declare the token:
+        whoever sees it can reach this robot (what arrives before the start is held)."""
         keys = self.bus.keys
         self._subs.append(self.bus.subscribe(keys.world_state(), self._on_world_state,
                                              latest_only=True))
         for family in FAMILIES:
             self._subs.append(self.bus.subscribe(keys.family_all(family), self._on_message))
         self._subs.append(self.bus.watch_liveliness(self._on_liveliness))
+        self.bus.declare_token()
 
     def wait_world(self) -> bool:
         """Poll until the first world time arrives; False if stopped meanwhile.
@@ -119,7 +128,8 @@ class AgentRuntime:
         return True
 
     def start(self) -> None:
-        """Rebuild beliefs from snapshots, start the core, answer snapshots, declare the token."""
+        """Rebuild beliefs from snapshots, start the core, feed what was held, answer
+        snapshot queries."""
         replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
         snaps = tuple(env.body for env in replies
                       if isinstance(env.body, Snapshot) and env.sender != self.me)
@@ -137,7 +147,6 @@ class AgentRuntime:
         self._refresh_snapshot(force=True)
         self._subs.append(self.bus.declare_queryable(self.bus.keys.snapshot(self.me),
                                                      lambda _key, _params: [self._snapshot]))
-        self.bus.declare_token()
         self._reconciled = self.wall()
 
     # ------------------------------------------------------------------ loop
@@ -227,11 +236,16 @@ class AgentRuntime:
                 self._listen(a)
 
     def _listen(self, a: Listen) -> None:
-        # Subscribed before the auction that follows is published: no bid can slip past.
-        if a.on and a.task not in self._bids:
-            self._bids[a.task] = self.bus.subscribe(self.bus.keys.bids(a.task), self._on_message)
-        elif not a.on and a.task in self._bids:
-            self._bids.pop(a.task).undeclare()
+        # Subscribed before the actions that follow are carried out (the auction is published
+        # after it): no bid can slip past.
+        family = getattr(a, "family", "bid")
+        k = (family, a.task)
+        if a.on and k not in self._listening:
+            check_id(a.task, "task id")
+            keyexpr = f"{self.bus.keys.prefix}/{family}/{a.task}/*"  # keys.bids(task) for bids
+            self._listening[k] = self.bus.subscribe(keyexpr, self._on_message)
+        elif not a.on and k in self._listening:
+            self._listening.pop(k).undeclare()
 
     def _refresh_snapshot(self, force: bool = False) -> None:
         # The queryable answers from zenoh's thread: it only reads this immutable object,

@@ -39,9 +39,11 @@ class CoreConfig:
     auction_timeout: float = 1.0  # s: a round closes at this deadline if not everyone answered
     award_timeout: float = 2.0  # s: a bidder forgets its bid if no award came by then
     lead_grace: float = 0.5  # s: a non-lead waits this long for the lead's auction
-    retry_backoff: float = 0.1  # s: after a round that could not fill its roles
+    retry_backoff: float = 0.1  # s: after a round that could not fill its roles ...
+    retry_period: float = 2.0  # s: ... retried sooner only if beliefs changed meanwhile
     recruit_timeout: float = 10.0  # s: a short coalition disbands after this long
     status_period: float = 1.0  # s: status heartbeat (0 disables the periodic part)
+    status_on_change: bool = True  # also publish a status whenever state or task changes
     initial_passes: int = 400  # look-ahead improvement passes for the first plan
     repair_passes: int = 8  # ... and for a re-plan after reality departed from the plan
     plan_tolerance: float = 0.25  # s: deviation from the plan that triggers a re-plan

@@ -30,8 +30,11 @@ def check_keyexpr(keyexpr: str) -> str:
     return keyexpr
 
 
+@lru_cache(maxsize=262144)
 def intersects(a: str, b: str) -> bool:
-    """True when some concrete key matches both key expressions (zenoh's `KeyExpr.intersects`)."""
+    """True when some concrete key matches both key expressions (zenoh's `KeyExpr.intersects`).
+
+    Memoised: buses re-evaluate the same (subscription, key) pairs whenever routes change."""
     if a == b:
         return True
     if "*" not in a and "*" not in b:
@@ -66,3 +69,39 @@ def _intersects(a: tuple[str, ...], b: tuple[str, ...]) -> bool:
         return result
 
     return go(0, 0)
+
+
+class FamilyCache:
+    """A cache keyed by concrete keys, grouped by one chunk (the key family), so that dropping
+    the entries a key expression matches only scans the group it can match."""
+
+    __slots__ = ("chunk", "groups")
+
+    def __init__(self, chunk: int):
+        self.chunk = chunk
+        self.groups: dict[str, dict[str, object]] = {}
+
+    def _group_of(self, key: str) -> str:
+        parts = key.split("/", self.chunk + 1)
+        return parts[self.chunk] if len(parts) > self.chunk else ""
+
+    def get(self, key: str):
+        g = self.groups.get(self._group_of(key))
+        return None if g is None else g.get(key)
+
+    def set(self, key: str, value: object) -> None:
+        self.groups.setdefault(self._group_of(key), {})[key] = value
+
+    def clear(self) -> None:
+        self.groups.clear()
+
+    def drop_matching(self, keyexpr: str) -> None:
+        parts = keyexpr.split("/")
+        lit = parts[self.chunk] if len(parts) > self.chunk else None
+        if lit is not None and "*" not in lit and not any("**" == p for p in parts[:self.chunk]):
+            groups = [self.groups.get(lit, {})]
+        else:
+            groups = list(self.groups.values())
+        for g in groups:
+            for key in [k for k in g if intersects(keyexpr, k)]:
+                del g[key]

@@ -107,6 +107,11 @@ class KeySpace:
         check_id(task)
         return f"{self.prefix}/bid/{task}/*"
 
+    def joins(self, task: str) -> str:
+        """Every join for one task (what its possible members listen to)."""
+        check_id(task)
+        return f"{self.prefix}/join/{task}/*"
+
     def award(self, task: str, robot: str) -> str:
         return self._key("award", task, robot)
 

@@ -27,7 +27,7 @@ from .bus import (Bus, BusClosed, BusStats, LivelinessHandler, MessageHandler, Q
 from .codec import decode, encode, make_envelope
 from .errors import ProtocolError
 from .inbound import Inbound, KeyCache
-from .keyexpr import check_keyexpr, intersects
+from .keyexpr import FamilyCache, check_keyexpr, intersects
 from .keys import KeySpace, check_id
 from .memory_network import LATEST as _LATEST, LIVE as _LIVE, MSG as _MSG
 from .memory_network import MemoryNetwork, NetworkStats, _Packet
@@ -98,7 +98,7 @@ class MemoryBus(Bus):
         self._seq = itertools.count(1)
         self._inbox: deque[tuple] = deque()
         self._subs: list[_MemSubscription] = []
-        self._subs_for: dict[str, tuple[_MemSubscription, ...]] = {}
+        self._subs_for = FamilyCache(3)  # key -> subscriptions of this bus matching it
         self._watchers: list[_MemWatcher] = []
         self._queryables: list[_MemQueryable] = []
         self._declared: dict[str, QoS] = {}
@@ -127,9 +127,13 @@ class MemoryBus(Bus):
         self._check_open()
         sub = _MemSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
         self._subs.append(sub)
-        self._subs_for.clear()
-        self.network._routes.clear()
+        self._subscriptions_changed(sub, True)
         return sub
+
+    def _subscriptions_changed(self, sub: "_MemSubscription", added: bool) -> None:
+        # Only the cached routes of keys this key expression matches can change.
+        self._subs_for.drop_matching(sub.keyexpr)
+        self.network._index(sub, added)
 
     def declare_token(self) -> None:
         self._check_open()
@@ -231,6 +235,8 @@ class MemoryBus(Bus):
             self._token = False
             self.network._token_change(self.keys.mission, self.node, False)
         self._inbox.clear()
+        for sub in self._subs:
+            self.network._index(sub, False)
         for group in (self._subs, self._watchers, self._queryables):
             for item in group:
                 item.active = False
@@ -241,14 +247,13 @@ class MemoryBus(Bus):
     def _unsubscribe(self, sub: _MemSubscription) -> None:
         if sub in self._subs:
             self._subs.remove(sub)
-        self._subs_for.clear()
-        self.network._routes.clear()
+        self._subscriptions_changed(sub, False)
 
     def _matching(self, key: str) -> tuple[_MemSubscription, ...]:
         subs = self._subs_for.get(key)
         if subs is None:
             subs = tuple(s for s in self._subs if intersects(s.keyexpr, key))
-            self._subs_for[key] = subs
+            self._subs_for.set(key, subs)
         return subs
 
     def _arrive(self, item: object) -> int:

@@ -22,7 +22,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from .errors import ProtocolError
+from .keyexpr import FamilyCache, intersects
 from .messages import Envelope
+
+FAMILY_CHUNK = 3  # muster/v1/<mission>/<family>/...
 
 if TYPE_CHECKING:
     from .memory_bus import MemoryBus
@@ -76,7 +79,13 @@ class MemoryNetwork:
         self._heap: list[tuple[float, int, MemoryBus, object]] = []
         self._counter = itertools.count()
         self._buses: list[MemoryBus] = []  # live buses, creation order (keeps runs deterministic)
-        self._routes: dict[str, tuple[MemoryBus, ...]] = {}
+        self._routes = FamilyCache(FAMILY_CHUNK)  # key -> tuple of receiving buses
+        # Subscriptions indexed by the key family chunk they name literally, so routing a new
+        # key looks only at the subscriptions that can match it (bids go to one auctioneer,
+        # not past every robot). Wildcard families go to `_wild_subs`.
+        self._family_subs: dict[str, list] = {}
+        self._wild_subs: list = []
+        self._order: dict[int, int] = {}  # id(bus) -> creation rank, for deterministic routes
         self._tokens: Counter[tuple[str, str]] = Counter()  # (mission, node) -> live tokens
 
     # -- clock ---------------------------------------------------------------------------------
@@ -128,6 +137,7 @@ class MemoryNetwork:
         from .memory_bus import MemoryBus  # the bus module imports this one
 
         bus = MemoryBus(self, node, mission)
+        self._order[id(bus)] = len(self._order)
         self._buses.append(bus)
         self._routes.clear()
         return bus
@@ -155,9 +165,25 @@ class MemoryNetwork:
     def _route(self, key: str) -> tuple["MemoryBus", ...]:
         route = self._routes.get(key)
         if route is None:
-            route = tuple(b for b in self._buses if b._matching(key))
-            self._routes[key] = route
+            chunks = key.split("/")
+            family = chunks[FAMILY_CHUNK] if len(chunks) > FAMILY_CHUNK else ""
+            hit = {id(sub.bus): sub.bus
+                   for group in (self._family_subs.get(family, ()), self._wild_subs)
+                   for sub in group if sub.active and intersects(sub.keyexpr, key)}
+            route = tuple(sorted(hit.values(), key=lambda b: self._order[id(b)]))
+            self._routes.set(key, route)
         return route
+
+    def _index(self, sub, add: bool) -> None:
+        chunks = sub.keyexpr.split("/")
+        family = chunks[FAMILY_CHUNK] if len(chunks) > FAMILY_CHUNK else "**"
+        wild = any("*" in c for c in chunks[:FAMILY_CHUNK + 1]) or len(chunks) <= FAMILY_CHUNK
+        group = self._wild_subs if wild else self._family_subs.setdefault(family, [])
+        if add:
+            group.append(sub)
+        elif sub in group:
+            group.remove(sub)
+        self._routes.drop_matching(sub.keyexpr)
 
     def _send(self, packet: _Packet) -> None:
         self.stats.sent += 1

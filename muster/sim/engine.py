@@ -83,7 +83,8 @@ class Simulation:
         self.cores: dict[str, DecisionCore] = {}
         self.buses = {}
         self._timers: list[tuple[float, int, str]] = []
-        self._bid_subs: dict[str, dict[str, object]] = {}
+        self._task_subs: dict[str, dict[tuple[str, str], object]] = {}
+        self._pending: dict[str, list] = {}
         self._seq = itertools.count()
         self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
         self.killed: list[dict] = []
@@ -100,7 +101,7 @@ class Simulation:
         self.obs_bus.subscribe(self.obs_bus.keys.all(), self._on_observed)
         self.obs_bus.watch_liveliness(
             lambda node, alive: self.observer.on_liveliness(self.net.now, node, alive))
-        families = ("status", "intent", "auction", "award", "join", "leave", "task")
+        families = ("status", "intent", "auction", "award", "leave", "task")
         for r in robot_ids:
             core = DecisionCore(m, r, self.o.strategy, self.o.config)
             self.cores[r] = core
@@ -115,24 +116,38 @@ class Simulation:
 
     def _peer_handler(self, robot: str):
         def handle(key: str, env: Envelope) -> None:
-            core = self.cores.get(robot)
-            if core is None or env.sender == robot:
+            if robot not in self.cores or env.sender == robot:
                 return
             now = self.net.now
             if isinstance(env.body, TaskEvent):
-                self._act(robot, core.handle(WorldTask(now, env.body, env.sim_time)))
+                self._queue(robot, WorldTask(now, env.body, env.sim_time))
             else:
-                self._act(robot, core.handle(PeerMessage(now, env.sender, env.body)))
+                self._queue(robot, PeerMessage(now, env.sender, env.body))
         return handle
 
     def _liveliness_handler(self, robot: str):
         def handle(node: str, alive: bool) -> None:
-            core = self.cores.get(robot)
-            if core is None or node == robot or node not in self.m.robot_by_id:
+            if robot not in self.cores or node == robot or node not in self.m.robot_by_id:
                 return
             ev = PeerJoined(self.net.now, node) if alive else PeerLost(self.net.now, node)
-            self._act(robot, core.handle(ev))
+            self._queue(robot, ev)
         return handle
+
+    def _queue(self, robot: str, ev) -> None:
+        """Events for one core within one instant are fed together (one decision per turn, as
+        a real agent's loop drains its queue before deciding)."""
+        self._pending.setdefault(robot, []).append(ev)
+
+    def _feed(self) -> int:
+        n = 0
+        while self._pending:
+            batch, self._pending = self._pending, {}
+            for robot, events in batch.items():
+                core = self.cores.get(robot)
+                if core is not None:
+                    self._act(robot, core.handle_many(events))
+                    n += len(events)
+        return n
 
     def _on_command(self, key: str, env: Envelope) -> None:
         if isinstance(env.body, Command):
@@ -153,12 +168,14 @@ class Simulation:
                 self._listen(robot, a)
 
     def _listen(self, robot: str, a: Listen) -> None:
-        subs = self._bid_subs.setdefault(robot, {})
-        if a.on and a.task not in subs:
+        subs = self._task_subs.setdefault(robot, {})
+        k = (a.family, a.task)
+        if a.on and k not in subs:
             bus = self.buses[robot]
-            subs[a.task] = bus.subscribe(bus.keys.bids(a.task), self._peer_handler(robot))
-        elif not a.on and a.task in subs:
-            subs.pop(a.task).undeclare()
+            keyexpr = bus.keys.bids(a.task) if a.family == "bid" else bus.keys.joins(a.task)
+            subs[k] = bus.subscribe(keyexpr, self._peer_handler(robot))
+        elif not a.on and k in subs:
+            subs.pop(k).undeclare()
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> SimResult:
@@ -202,8 +219,10 @@ class Simulation:
             for bus in self.buses.values():
                 if bus.pending:
                     n += bus.poll()
+            n += self._feed()
             n += self.obs_bus.poll()
             n += self._publish_world()
+            n += self._feed()
             if n == 0 and self.net.next_delivery_time() != self.net.now:
                 break
 
@@ -215,9 +234,8 @@ class Simulation:
                 self._achieved_at[ev.task] = now
             self.world_bus.publish(ev, sim_time=now)
         for robot, up in updates:
-            core = self.cores.get(robot)
-            if core is not None:
-                self._act(robot, core.handle(up))
+            if robot in self.cores:
+                self._queue(robot, up)
         return len(events) + len(updates)
 
     def _fire_timers(self, t: float) -> None:

@@ -1,0 +1,182 @@
+"""`muster bench quality`: decentralized schedules against PSPLIB's optimal makespans.
+
+Every `.sm` instance of a suite is imported as a zero-travel mission and run in `muster sim`
+with one decision core per robot; its makespan is compared with the published optimum (or best
+known). Heartbeat statuses are off here: in a zero-travel mission they carry nothing the
+allocation uses, and the benchmark measures allocation quality, not heartbeat traffic.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import re
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from agent.core import STRATEGIES
+from agent.strategy import CoreConfig
+from missions.errors import MissionError, Problem
+from missions.psplib import load_optimum_table, parse_sm, to_mission
+
+from .errors import UsageError, user_errors
+from .sim.engine import SimOptions, simulate
+
+BENCH_CONFIG = CoreConfig(status_period=0.0, status_on_change=False)
+
+
+@dataclass(frozen=True)
+class Instance:
+    name: str
+    path: str
+    optimum: float | None
+
+
+def natural_key(name: str) -> list:
+    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name)]
+
+
+def find_optimum_table(suite: Path) -> Path | None:
+    """`<suite>opt.sm`, else `<suite>hrs.sm`, next to the suite directory (PSPLIB layout)."""
+    for suffix in ("opt.sm", "hrs.sm"):
+        p = suite.parent / f"{suite.name}{suffix}"
+        if p.exists():
+            return p
+    return None
+
+
+def instances(suite: Path, table: Path | None, limit: int | None) -> list[Instance]:
+    if not suite.is_dir():
+        raise UsageError(f"--suite {suite}: not a directory of PSPLIB .sm files")
+    files = sorted(suite.glob("*.sm"), key=lambda p: natural_key(p.stem))
+    if not files:
+        raise UsageError(f"--suite {suite}: no .sm files in it")
+    opt = load_optimum_table(table) if table else {}
+    out = [Instance(f.stem, str(f), opt.get(f.stem)) for f in files]
+    if table and not any(i.optimum is not None for i in out):
+        raise MissionError([Problem(str(table), "instances",
+                                    f"no row matches an instance of {suite} "
+                                    f"(e.g. {files[0].stem})")])
+    return out[:limit] if limit else out
+
+
+def run_one(args: tuple[Instance, str, int]) -> dict:
+    inst, strategy, seed = args
+    t0 = time.perf_counter()
+    mission = to_mission(parse_sm(inst.path))
+    r = simulate(mission, SimOptions(strategy=strategy, seed=seed, config=BENCH_CONFIG,
+                                     max_time=1e5))
+    dev = None
+    if inst.optimum and r.achieved:
+        dev = (r.makespan - inst.optimum) / inst.optimum * 100.0
+    return {"instance": inst.name, "makespan": round(r.makespan, 6), "optimum": inst.optimum,
+            "deviation_pct": None if dev is None else round(dev, 4), "achieved": r.achieved,
+            "robots": r.robots, "messages_total": r.messages_total, "decisions": r.decisions,
+            "wall_seconds": round(time.perf_counter() - t0, 3)}
+
+
+def run_suite(suite: Path, table: Path | None, strategy: str, limit: int | None, jobs: int,
+              seed: int, console: Console) -> dict:
+    insts = instances(suite, table, limit)
+    t0 = time.perf_counter()
+    results: list[dict] = []
+    work = [(i, strategy, seed) for i in insts]
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TextColumn("{task.fields[last]}"), console=console,
+                  transient=False) as progress:
+        bar = progress.add_task(f"{suite.name} {strategy}", total=len(work), last="")
+        if jobs > 1:
+            ctx = multiprocessing.get_context("spawn")
+            with ctx.Pool(jobs) as pool:
+                for res in pool.imap(run_one, work, chunksize=4):
+                    results.append(res)
+                    progress.update(bar, advance=1, last=_last(res))
+        else:
+            for w in work:
+                res = run_one(w)
+                results.append(res)
+                progress.update(bar, advance=1, last=_last(res))
+    wall = time.perf_counter() - t0
+    devs = [r["deviation_pct"] for r in results if r["deviation_pct"] is not None]
+    return {
+        "suite": str(suite), "strategy": strategy, "instances": len(results),
+        "mean_deviation_pct": round(statistics.fmean(devs), 4) if devs else None,
+        "max_deviation_pct": round(max(devs), 4) if devs else None,
+        "optimal_hits": sum(1 for d in devs if d <= 1e-9),
+        "failed": sum(1 for r in results if not r["achieved"]),
+        "wall_seconds": round(wall, 2), "jobs": jobs, "seed": seed,
+        "optimum_table": str(table) if table else None, "results": results,
+    }
+
+
+def _last(res: dict) -> str:
+    d = res["deviation_pct"]
+    return f"{res['instance']} {res['makespan']:g}" + ("" if d is None else f" ({d:+.1f}%)")
+
+
+def print_table(report: dict, console: Console) -> None:
+    t = Table(title=f"muster bench quality: {report['suite']} ({report['strategy']})")
+    t.add_column("measure")
+    t.add_column("value", justify="right")
+    rows = [("instances", report["instances"]),
+            ("achieved", report["instances"] - report["failed"]),
+            ("failed", report["failed"]),
+            ("mean deviation from optimum", _pct(report["mean_deviation_pct"])),
+            ("max deviation from optimum", _pct(report["max_deviation_pct"])),
+            ("optimal hits", report["optimal_hits"]),
+            ("wall seconds", report["wall_seconds"]),
+            ("jobs", report["jobs"])]
+    for k, v in rows:
+        t.add_row(k, str(v))
+    console.print(t)
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2f} %"
+
+
+def register(bench_app: typer.Typer) -> None:
+    @bench_app.command("quality")
+    def quality(
+        suite: str = typer.Option(..., "--suite", help="Directory of PSPLIB .sm instances."),
+        opt: Optional[str] = typer.Option(None, "--opt", help="Optimum table: j30opt.sm, "
+                                          "jXXhrs.sm or 'instance makespan' lines (default: "
+                                          "<suite>opt.sm or <suite>hrs.sm beside the suite)."),
+        strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+        limit: Optional[int] = typer.Option(None, "--limit", help="Only the first N instances."),
+        jobs: int = typer.Option(1, "--jobs", "-j", help="Parallel worker processes."),
+        seed: int = typer.Option(0, "--seed"),
+        json_file: Optional[str] = typer.Option(None, "--json", help="Write the report JSON."),
+    ) -> None:
+        """Run every PSPLIB instance of a suite in muster sim (zero travel) and compare the
+        makespans with the optimum.
+
+        Example: muster bench quality --suite ../shared/bench/psplib/j30 --jobs 2 --json q.json
+        """
+        console = Console(stderr=False)
+        with user_errors():
+            if strategy not in STRATEGIES:
+                raise UsageError(f"--strategy {strategy!r}: expected one of "
+                                 f"{', '.join(STRATEGIES)}")
+            if jobs < 1:
+                raise UsageError(f"--jobs {jobs}: expected at least 1")
+            if limit is not None and limit < 1:
+                raise UsageError(f"--limit {limit}: expected at least 1")
+            suite_p = Path(suite)
+            table = Path(opt) if opt else find_optimum_table(suite_p)
+            if table is not None and not table.exists():
+                raise UsageError(f"--opt {table}: no such file")
+            report = run_suite(suite_p, table, strategy, limit, jobs, seed, console)
+        print_table(report, console)
+        if json_file:
+            Path(json_file).parent.mkdir(parents=True, exist_ok=True)
+            Path(json_file).write_text(json.dumps(report, indent=2), encoding="utf-8")
+            console.print(f"wrote {json_file}")
