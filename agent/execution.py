@@ -16,6 +16,7 @@ from missions.model import Mission, Point, Task, distance
 from protocol.messages import Command
 
 ARRIVE_TOLERANCE = 0.35  # metres: close enough to count as arrived
+PUSH_STANDOFF = 0.15  # metres between the robot's rim and the box side it pushes
 # Every member of a coalition approaches the same point, so all but the first find it taken
 # and the world stops them nearby (world/controller.py STUCK_NEAR: a crowded spot). A body
 # stopped within crowd_near(task) of its approach point has therefore arrived, for the task
@@ -23,11 +24,15 @@ ARRIVE_TOLERANCE = 0.35  # metres: close enough to count as arrived
 # within the world's presence radius 0.75 + 0.5 sqrt(reqno), the same formula), so being a
 # little off costs nothing; a grip still needs the exact spot.
 SELF_PLACING = ("push", "dwell")
+# The same crowding at a carry's drop-off: the zone centre may be taken (by the box another
+# coalition pushed there, or a robot), and the world stops the carrier within STUCK_NEAR of it;
+# inside the zone that is as good as the centre, since the item only has to lie in the zone.
+STUCK_NEAR = 1.0
+ZONE_MARGIN = 0.1
 
 
 def crowd_near(task: Task) -> float:
     return 0.75 + 0.5 * math.sqrt(max(1, task.reqno))
-PUSH_STANDOFF = 0.15  # metres between the robot's rim and the box side it pushes
 
 
 @dataclass
@@ -106,8 +111,14 @@ class Controller:
         if body.moving:
             return False
         d = distance(body.pos, self.goal)
-        return d <= ARRIVE_TOLERANCE or (self.phase == "approach" and self.task.type in
-                                         SELF_PLACING and d <= crowd_near(self.task))
+        if d <= ARRIVE_TOLERANCE:
+            return True
+        t = self.task
+        if self.phase == "approach":
+            return t.type in SELF_PLACING and d <= crowd_near(t)
+        return (t.type == "carry" and self.phase == "work" and d <= STUCK_NEAR and bool(t.target)
+                and self.mission.arena.zone(t.target).rect.contains(body.x, body.y,
+                                                                    ZONE_MARGIN))
 
     def _steps(self) -> list[tuple[str, Point | None]]:
         """(command kind, point to reach before the next step) for the task's type."""

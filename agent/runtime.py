@@ -14,6 +14,9 @@ actions are carried out at once:
 - liveliness of other robots: `PeerJoined` / `PeerLost`;
 - wake-ups the core asked for, and a periodic tick: `Tick`.
 
+Everything one `poll()` dispatched is fed to the core as one batch (`handle_many`): the core
+applies each event and decides once, as `muster sim` feeds the events of one instant.
+
 Start-up order: subscribe everything and watch liveliness, then declare the liveliness token
 (from then on nothing sent to this robot is lost: what arrives before its core runs is held and
 fed right after the start); wait for the first world time; ask every peer and the world for
@@ -33,7 +36,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
-from protocol.keys import check_id
 from protocol.messages import Envelope, Snapshot, TaskEvent, WorldState
 
 from .bodyfeed import BodyFeed
@@ -44,11 +46,9 @@ from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, P
 
 log = logging.getLogger("muster.agent")
 
-# Families the core asks for per task with `Listen` (bids go only to their auctioneer; joins,
-# when the core has `Listen.family`, only to the possible members); every robot hears the rest.
-ON_DEMAND = ("bid", "join") if "family" in Listen.__dataclass_fields__ else ("bid",)
-FAMILIES = tuple(f for f in ("status", "intent", "auction", "award", "join", "leave", "task")
-                 if f not in ON_DEMAND)
+# Every robot hears these families; bids (only for their auctioneer) and joins (only for the
+# possible members) are heard per task when the core asks with `Listen`.
+FAMILIES = ("status", "intent", "auction", "award", "leave", "task")
 
 
 class NoWorld(Exception):
@@ -89,6 +89,7 @@ class AgentRuntime:
         self._stop = False
         # Events that arrived before the start: (liveliness?, event for a given now).
         self._held: list[tuple[bool, Callable[[float], Event]]] = []
+        self._batch: list[Event] = []  # events of the current loop turn
         self._listening: dict[tuple[str, str], Subscription] = {}  # (family, task)
         self._subs: list[Subscription] = []
         self._wake_at = math.inf
@@ -136,14 +137,14 @@ class AgentRuntime:
         log.info("%s: %d snapshot(s) from %s", self.me, len(snaps),
                  ", ".join(sorted(s.node for s in snaps)) or "nobody")
         held, self._held = self._held, []
+        now = self.now()
         # Peers' liveliness first, as in the simulator: the first decision sees who is there.
-        for _, make in (h for h in held if h[0]):
-            self._feed(make(self.now()))
+        self._batch = [make(now) for live, make in held if live]
+        self._batch.append(Start(now, snaps))
+        self._batch += [make(now) for live, make in held if not live]
         self.started = True
-        self._feed(Start(self.now(), snaps))
-        for _, make in (h for h in held if not h[0]):
-            self._feed(make(self.now()))
-        self._next_tick = self.now() + self.cfg.tick_period
+        self._flush()
+        self._next_tick = now + self.cfg.tick_period
         self._refresh_snapshot(force=True)
         self._subs.append(self.bus.declare_queryable(self.bus.keys.snapshot(self.me),
                                                      lambda _key, _params: [self._snapshot]))
@@ -163,7 +164,8 @@ class AgentRuntime:
                 if now >= self._wake_at - 1e-9:
                     self._wake_at = math.inf
                 self._next_tick = now + cfg.tick_period
-                self._feed(Tick(now))
+                self._batch.append(Tick(now))
+            self._flush()
             wall = self.wall()
             if wall - self._reconciled >= cfg.reconcile_every:
                 self._reconciled = wall
@@ -191,7 +193,7 @@ class AgentRuntime:
             if rs.id == self.me:
                 up = self.feed.update(rs, self.now())
                 if up is not None:
-                    self._feed(up)
+                    self._batch.append(up)
                 break
 
     def _on_message(self, key: str, env: Envelope) -> None:
@@ -218,13 +220,18 @@ class AgentRuntime:
 
     def _deliver(self, make: Callable[[float], Event], liveliness: bool = False) -> None:
         if self.started:
-            self._feed(make(self.now()))
+            self._batch.append(make(self.now()))
         else:
             self._held.append((liveliness, make))
 
-    def _feed(self, ev: Event) -> None:
-        self.fed[type(ev).__name__] += 1
-        self._act(self.core.handle(ev), ev.now)
+    def _flush(self) -> None:
+        """Feed what the last poll brought as one batch; carry out the actions."""
+        if not self._batch:
+            return
+        batch, self._batch = self._batch, []
+        for ev in batch:
+            self.fed[type(ev).__name__] += 1
+        self._act(self.core.handle_many(batch), self.now())
 
     def _act(self, actions: list[Action], now: float) -> None:
         for a in actions:
@@ -238,11 +245,10 @@ class AgentRuntime:
     def _listen(self, a: Listen) -> None:
         # Subscribed before the actions that follow are carried out (the auction is published
         # after it): no bid can slip past.
-        family = getattr(a, "family", "bid")
-        k = (family, a.task)
+        k = (a.family, a.task)
         if a.on and k not in self._listening:
-            check_id(a.task, "task id")
-            keyexpr = f"{self.bus.keys.prefix}/{family}/{a.task}/*"  # keys.bids(task) for bids
+            keys = self.bus.keys
+            keyexpr = keys.bids(a.task) if a.family == "bid" else keys.joins(a.task)
             self._listening[k] = self.bus.subscribe(keyexpr, self._on_message)
         elif not a.on and k in self._listening:
             self._listening.pop(k).undeclare()

@@ -12,8 +12,8 @@ import typer
 
 from .errors import UsageError, user_errors
 
-LISTENING = "AGENT_LISTENING"  # subscribed; waiting for the world's clock
-READY = "AGENT_READY"  # core started, snapshots answered, liveliness token declared
+LISTENING = "AGENT_LISTENING"  # subscribed, token declared; waiting for the world's clock
+READY = "AGENT_READY"  # core started (peers' snapshots merged), answering snapshot queries
 DONE = "AGENT_DONE"
 
 
@@ -32,8 +32,8 @@ def agent(
 ) -> None:
     """Run one robot: its decision core fed from the bus, its body driven through cmd/<id>.
 
-    Prints AGENT_LISTENING once subscribed, AGENT_READY once its core runs and its liveliness
-    token is declared; exits 0 on SIGTERM or Ctrl-C. Exit 2 for bad input (unknown robot,
+    Declares its liveliness token once subscribed (AGENT_LISTENING), starts its core at the
+    world's first state and prints AGENT_READY; exits 0 on SIGTERM or Ctrl-C. Exit 2 for bad input (unknown robot,
     bad mission, no router, no world within --world-timeout). Example:
 
         muster agent --id r1 --mission missions/smoke.toml --connect tcp/127.0.0.1:7447

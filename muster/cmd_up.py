@@ -1,0 +1,57 @@
+"""`muster up`: run a mission with one OS process per robot, the world, the monitor, a router."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import typer
+
+from .errors import user_errors
+
+
+def up(
+    mission: str = typer.Argument(..., help="Mission file (.toml) or PSPLIB instance (.sm)."),
+    robots: Optional[int] = typer.Option(None, "--robots", "-n",
+                                         help="Override the fleet size (r1..rN)."),
+    strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+    speed: float = typer.Option(1.0, "--speed", help="Sim seconds per wall second."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the world's random choices."),
+    headless: bool = typer.Option(False, "--headless",
+                                  help="Progress lines instead of the live view."),
+    json_file: Optional[str] = typer.Option(None, "--json", help="Write the summary JSON here."),
+    run_dir: Optional[str] = typer.Option(
+        None, "--run-dir", help="Run directory (default runs/<mission>-<YYYYmmdd-HHMMSS>)."),
+    kill: list[str] = typer.Option([], "--kill", help="ROBOT@SECONDS: SIGKILL that robot's "
+                                                      "process at a sim time (repeatable)."),
+    timeout: Optional[float] = typer.Option(None, "--timeout",
+                                            help="Give up after S wall seconds (exit 1)."),
+    router: Optional[str] = typer.Option(
+        None, "--router", help="Use this router endpoint instead of starting one."),
+    ready_timeout: float = typer.Option(60.0, "--ready-timeout",
+                                        help="Wall seconds for every process to come up."),
+    dev_skip_monitor: bool = typer.Option(False, "--dev-skip-monitor", hidden=True,
+                                          help="TEMPORARY: run without `muster monitor`."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
+) -> None:
+    """Launch a mission locally: router, monitor, world and one agent process per robot.
+
+    Waits until every process is up (liveliness), shows the live view (or progress lines with
+    --headless), applies --kill at sim times, stops everything when the mission is achieved,
+    on --timeout or Ctrl-C. Writes the run directory (pids.json, logs/, mission.toml,
+    events.jsonl, summary.json). Exit 0 achieved, 1 not achieved, 2 bad input. Example:
+
+        muster up missions/warehouse.toml --robots 8 --speed 10 --kill r3@20
+    """
+    from .launcher import Launcher, UpRequest
+    from .up_report import print_outcome
+
+    with user_errors(verbose):
+        req = UpRequest(mission, robots, strategy, speed, seed, headless, json_file, run_dir,
+                        tuple(kill), timeout, router, verbose, ready_timeout, dev_skip_monitor)
+        outcome = Launcher(req).run()
+    print_outcome(outcome)
+    raise typer.Exit(outcome.exit_code)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("up")(up)

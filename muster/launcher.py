@@ -1,0 +1,384 @@
+"""`muster up`: launch and supervise a whole run on this machine (DESIGN.md §1, §8).
+
+Every part is its own OS process, started with subprocess in its own process group: the router
+(`muster router` on a free 127.0.0.1 port, unless --router), the monitor, one `muster agent`
+per robot and the world. The launcher is a Zenoh client too (node "launcher", muster.watch): it
+waits for readiness through liveliness, applies `--kill ROBOT@SECONDS` at world (sim) times with
+SIGKILL to the robot's process group, detects completion from the world's task events (and its
+snapshot), and stops everything by process group on completion, timeout or Ctrl-C.
+
+Start order, and why: the router first (its ROUTER_READY line gives the endpoint); then the
+monitor (its token), so it sees the run from the start; then the agents, whose tokens say they
+are subscribed and wait for the world's clock; the world last (its token), so every robot's
+core starts at about sim time 0 with its team already known, as in `muster sim`.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from missions.dump import dumps_mission
+from missions.model import Mission
+from monitor.events import read_events
+from protocol.bus import BusError
+from protocol.zenoh_bus import ZenohBus
+
+from .children import (Child, NotReady, free_endpoint, muster_argv, signal_group, spawn,
+                       stop_groups)
+from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, UsageError
+from .inputs import load_any, parse_kills
+from .progress import make_progress
+from .run_summary import KillRecord, run_summary
+from .rundir import RunDir, RunTable
+from .watch import RunWatch
+
+log = logging.getLogger("muster.up")
+
+LAUNCHER_NODE = "launcher"
+MONITOR_NODE = "monitor"
+STOP_GRACE = 5.0  # wall s a process gets to exit after SIGTERM before SIGKILL
+WORLD_CHECK_EVERY = 2.0  # wall s between looks at the world's snapshot
+
+
+@dataclass(frozen=True)
+class UpRequest:
+    mission: str
+    robots: int | None = None
+    strategy: str = "dptss"
+    speed: float = 1.0
+    seed: int = 0
+    headless: bool = False
+    json_file: str | None = None
+    run_dir: str | None = None
+    kills: tuple[str, ...] = ()
+    timeout: float | None = None  # wall seconds for the whole run
+    router: str | None = None
+    verbose: bool = False
+    ready_timeout: float = 60.0  # wall seconds for every process to come up
+    dev_skip_monitor: bool = False  # TEMPORARY: until `muster monitor` exists in the tree
+
+
+@dataclass
+class UpOutcome:
+    achieved: bool
+    reason: str
+    summary: dict
+    run_dir: Path
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_OK if self.achieved else EXIT_NOT_ACHIEVED
+
+
+class Launcher:
+    """One run of `muster up`; `run()` returns its outcome (UsageError for bad input)."""
+
+    def __init__(self, req: UpRequest, out=None) -> None:
+        self.req = req
+        self.mission: Mission = self._load()
+        self.kills = [KillRecord(r, t) for r, t in
+                      sorted(parse_kills(list(req.kills), self.mission), key=lambda k: k[1])]
+        self.rd = RunDir.create(self.mission.id, req.run_dir)
+        self.children: dict[str, Child] = {}
+        self.table: RunTable | None = None
+        self.bus: ZenohBus | None = None
+        self.watch: RunWatch | None = None
+        self.progress = None
+        self.interrupted = False
+        self.t_launch = time.monotonic()
+        self.wall_start = 0.0  # monotonic, when the world came up
+        self.wall_end = 0.0
+        self._out = out
+
+    # ------------------------------------------------------------------ input
+
+    def _load(self) -> Mission:
+        req = self.req
+        from agent.core import STRATEGIES
+
+        if req.strategy not in STRATEGIES:
+            raise UsageError(f"--strategy {req.strategy!r}: expected one of "
+                             f"{', '.join(STRATEGIES)}")
+        if not req.speed > 0:
+            raise UsageError(f"--speed must be > 0, got {req.speed}")
+        if req.timeout is not None and not req.timeout > 0:
+            raise UsageError(f"--timeout must be > 0 seconds, got {req.timeout}")
+        if req.router is not None:
+            from protocol.zenoh_config import EndpointError, check_endpoint
+            try:
+                check_endpoint(req.router)
+            except EndpointError as exc:
+                raise UsageError(f"--router: {exc}") from None
+        return load_any(req.mission, req.robots)
+
+    def _write_mission(self) -> None:
+        src = Path(self.req.mission)
+        if self.req.robots is None and src.suffix == ".toml":
+            shutil.copyfile(src, self.rd.mission)
+        else:
+            self.rd.mission.write_text(dumps_mission(
+                self.mission, comment=f"{src.name} as run by muster up"), encoding="utf-8")
+
+    # ------------------------------------------------------------------ run
+
+    def run(self) -> UpOutcome:
+        self._write_mission()
+        handlers = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        reason = "interrupted"
+        try:
+            try:
+                self._bring_up()
+                if not self.interrupted:
+                    reason = self._supervise()
+            except NotReady as exc:
+                reason = f"not ready: {exc}"
+                self._say(f"error: {exc}")
+        finally:
+            self.wall_end = self.wall_end or time.monotonic()
+            self._stop_everything()
+            for s, h in handlers.items():
+                signal.signal(s, h)
+        return self._finish(reason)
+
+    def _on_signal(self, *_: object) -> None:
+        self.interrupted = True
+
+    def _say(self, line: str) -> None:
+        if self.progress is not None:
+            self.progress.note(line)
+        elif self._out is not None:
+            self._out(f"[up] {line}")
+        else:
+            print(f"[up] {line}", flush=True)
+
+    # ------------------------------------------------------------------ bring-up
+
+    def _deadline(self) -> float:
+        return time.monotonic() + self.req.ready_timeout
+
+    def _bring_up(self) -> None:
+        endpoint = self.req.router or self._start_router()
+        self.table = RunTable(self.mission.id, endpoint, launcher_pid=_pid(), started=time.time(),
+                              external_router=self.req.router is not None)
+        self._record()
+        try:
+            self.bus = ZenohBus(LAUNCHER_NODE, self.mission.id, endpoint, lease_ms=1000)
+        except BusError as exc:
+            raise UsageError(str(exc)) from None
+        self.watch = RunWatch(self.bus, self.mission)
+        if self.req.dev_skip_monitor:  # TEMPORARY: the launcher's observer writes the log
+            from monitor.events import EventLog
+            self.watch.observer.log = EventLog(self.rd.events)
+        self.watch.setup()
+        mission_file = str(self.rd.mission)
+        if not self.req.dev_skip_monitor:
+            self._spawn(MONITOR_NODE, "monitor", muster_argv(
+                "monitor", "--mission", mission_file, "--connect", endpoint,
+                "--run-dir", str(self.rd.path)))
+            self._wait_tokens([MONITOR_NODE])
+        for r in self.mission.robots:
+            self._spawn(r.id, "agent", muster_argv(
+                "agent", "--id", r.id, "--mission", mission_file, "--connect", endpoint,
+                "--strategy", self.req.strategy, "--log", str(self.rd.log(r.id)), "-v"))
+        self._wait_tokens([r.id for r in self.mission.robots])
+        if self.interrupted:
+            return
+        self._spawn("world", "world", muster_argv(
+            "world", mission_file, "--connect", endpoint, "--speed", f"{self.req.speed:g}",
+            "--seed", str(self.req.seed)))
+        self._wait_tokens(["world"])
+        self.wall_start = time.monotonic()
+        self._say(f"{len(self.mission.robots)} robots up, world at x{self.req.speed:g}; "
+                  f"run directory {self.rd.path}")
+
+    def _start_router(self) -> str:
+        for attempt in range(3):
+            endpoint = free_endpoint()
+            child = self._spawn("router", "router", muster_argv("router", "--listen", endpoint),
+                                record=False)
+            try:
+                match = child.wait_line(r"^ROUTER_READY (\S+)", self.req.ready_timeout,
+                                        abort=lambda: self.interrupted)
+            except NotReady as exc:
+                if attempt < 2 and "address already in use" in str(exc):
+                    continue  # the free port was taken meanwhile: another one
+                raise
+            if match is None:
+                raise NotReady("interrupted while the router started")
+            return match.group(1)
+        raise AssertionError("unreachable")
+
+    def _spawn(self, name: str, role: str, argv: tuple[str, ...], record: bool = True) -> Child:
+        try:
+            child = spawn(name, role, argv, self.rd.log(name))
+        except OSError as exc:
+            raise NotReady(f"cannot start {name}: {exc}") from None
+        self.children[name] = child
+        if record:
+            self._record()
+        return child
+
+    def _record(self) -> None:
+        """pids.json with every process started so far (before any can have been revived)."""
+        assert self.table is not None
+        for name, child in self.children.items():
+            self.table.processes[name] = child.info()
+        self.rd.write_table(self.table)
+
+    def _wait_tokens(self, nodes: list[str]) -> None:
+        """Poll the bus until every node's liveliness token is seen (bounded)."""
+        assert self.watch is not None and self.bus is not None
+        deadline = self._deadline()
+        while not self.interrupted:
+            missing = [n for n in nodes if n not in self.watch.alive]
+            if not missing:
+                return
+            for n in missing:
+                child = self.children.get(n)
+                if child is not None and child.popen.poll() is not None:
+                    raise NotReady(f"{n} exited (code {child.popen.returncode}) before it came "
+                                   f"up{_tail(child)}")
+            if time.monotonic() > deadline:
+                raise NotReady(f"not up within {self.req.ready_timeout:g} s: "
+                               f"{', '.join(missing)} (logs in {self.rd.path / 'logs'})")
+            self.bus.poll(timeout=0.1)
+
+    # ------------------------------------------------------------------ supervision
+
+    def _supervise(self) -> str:
+        w = self.watch
+        assert w is not None and self.bus is not None
+        self.progress = make_progress(w, self.mission, self.req.headless)
+        self.progress.start()
+        next_check = time.monotonic() + WORLD_CHECK_EVERY
+        try:
+            while True:
+                self.bus.poll(timeout=0.05)
+                self._apply_kills()
+                self._observe_kills()
+                if w.complete:
+                    self.wall_end = time.monotonic()
+                    self.progress.update()
+                    return "achieved"
+                if self.interrupted:
+                    return "interrupted"
+                if self.req.timeout is not None and \
+                        time.monotonic() - self.t_launch > self.req.timeout:
+                    return f"timeout after {self.req.timeout:g} s"
+                world = self.children.get("world")
+                if world is not None and world.popen.poll() is not None:
+                    return f"the world exited (code {world.popen.returncode}){_tail(world)}"
+                if time.monotonic() >= next_check:
+                    next_check = time.monotonic() + WORLD_CHECK_EVERY
+                    w.check_world()
+                self.progress.update()
+        finally:
+            self.progress.stop()
+            self.progress = None
+
+    def _apply_kills(self) -> None:
+        w = self.watch
+        assert w is not None
+        now = w.now()
+        for k in self.kills:
+            if k.done or now < k.at:
+                continue
+            info = self.rd.read_table().processes.get(k.robot)  # revived: a new pid
+            k.t, k.tasks = now, w.commitments(k.robot)
+            k.pid = info.pid if info else 0
+            k.wall = time.time()
+            if info is not None:
+                signal_group(info.pgid, signal.SIGKILL)
+            w.observer.killed(now, k.robot)
+            child = self.children.get(k.robot)
+            if child is not None:
+                child.popen.poll()
+            self._say(f"killed {k.robot} (pid {k.pid}) at t={now:.2f}"
+                      + (f", was on {', '.join(sorted(k.tasks))}" if k.tasks else ""))
+
+    def _observe_kills(self) -> None:
+        w = self.watch
+        assert w is not None
+        for k in self.kills:
+            if not k.done:
+                continue
+            if k.detected_wall is None:
+                later = [x for x in w.losses.get(k.robot, []) if x >= k.wall]
+                if later:
+                    k.detected_wall = later[0]
+                    self._say(f"{k.robot} seen dead after {(later[0] - k.wall) * 1e3:.1f} ms")
+            if k.reassigned_wall is None and k.tasks:
+                for aw in w.awards:
+                    if aw.wall >= k.wall and aw.task in k.tasks and k.robot not in aw.members:
+                        k.reassigned_wall, k.reassigned_task = aw.wall, aw.task
+                        self._say(f"{aw.task} reassigned to {', '.join(aw.members)} "
+                                  f"{(aw.wall - k.wall) * 1e3:.0f} ms after the kill")
+                        break
+
+    # ------------------------------------------------------------------ stop and summary
+
+    def _stop_everything(self) -> None:
+        """Monitor first (its log ends clean), then agents and world, the router last."""
+        table = self._current_table()
+        procs = list(table.processes.values()) if table else []
+        ours = list(self.children.values())
+        stop_groups([p for p in procs if p.role == "monitor"], STOP_GRACE, ours)
+        stop_groups([p for p in procs if p.role in ("agent", "world")], STOP_GRACE, ours)
+        if self.bus is not None:
+            self.bus.close()
+        routers = [p for p in procs if p.role == "router"]
+        if "router" in self.children and not routers:
+            routers = [self.children["router"].info()]
+        stop_groups(routers, STOP_GRACE, ours)
+
+    def _current_table(self) -> RunTable | None:
+        if self.table is None:
+            if "router" in self.children:  # died before pids.json: stop what we started
+                return RunTable(self.mission.id, "", _pid(), time.time(),
+                                {n: c.info() for n, c in self.children.items()})
+            return None
+        try:
+            table = self.rd.read_table()  # revived processes are in it
+        except UsageError:
+            table = self.table
+        for name, child in self.children.items():  # and whatever we started ourselves
+            if name not in table.processes:
+                table.processes[name] = child.info()
+        return table
+
+    def _finish(self, reason: str) -> UpOutcome:
+        w = self.watch
+        events = read_events(self.rd.events) if self.rd.events.exists() else []
+        if not events and w is not None:
+            events = w.observer.log.events  # no monitor log: what the launcher heard
+        table = self._current_table()
+        achieved = dict(w.achieved) if w else {}
+        wall = (self.wall_end - self.wall_start) if self.wall_start else 0.0
+        summary = run_summary(events, self.mission, strategy=self.req.strategy,
+                              seed=self.req.seed, achieved=achieved, wall_seconds=wall,
+                              messages=w.observer.messages if w else {}, kills=self.kills,
+                              processes=list(table.processes.values()) if table else [])
+        summary["reason"] = reason
+        summary["run_dir"] = str(self.rd.path)
+        text = json.dumps(summary, indent=2) + "\n"
+        self.rd.summary.write_text(text, encoding="utf-8")
+        if self.req.json_file:
+            Path(self.req.json_file).parent.mkdir(parents=True, exist_ok=True)
+            Path(self.req.json_file).write_text(text, encoding="utf-8")
+        return UpOutcome(bool(summary["achieved"]), reason, summary, self.rd.path)
+
+
+def _pid() -> int:
+    import os
+    return os.getpid()
+
+
+def _tail(child: Child) -> str:
+    lines = child.tail()
+    return (f"; log {child.log}:\n  " + "\n  ".join(lines)) if lines else f"; log {child.log}"

@@ -1,0 +1,117 @@
+"""What `muster up` shows while a run goes on: progress lines, or the monitor's live view.
+
+Headless (or without a terminal) it prints one line per wall second and one per achieved task:
+
+    [up] t=  12.3 s  tasks  3/20  robots 8/8  (push-a achieved at 11.9)
+
+On a terminal without --headless it shows the monitor's live view (`monitor.view`, rendering
+the pure reducer of `monitor.state`), fed from the launcher's own bus; without those modules it
+falls back to the progress lines.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+from missions.model import Mission
+
+from .watch import RunWatch
+
+Say = Callable[[str], None]
+
+
+def say(line: str) -> None:
+    print(line, flush=True)
+
+
+class ProgressLines:
+    """One line per second of wall time, and one per achieved task."""
+
+    def __init__(self, watch: RunWatch, out: Say = say, period: float = 1.0) -> None:
+        self.watch, self.out, self.period = watch, out, period
+        self._next = 0.0
+
+    def start(self) -> None:
+        pass
+
+    def update(self) -> None:
+        w = self.watch
+        news, w.news = w.news, []
+        wall = time.monotonic()
+        if not news and wall < self._next:
+            return
+        self._next = wall + self.period
+        n = len(w.mission.tasks)
+        extra = "  (" + ", ".join(f"{t} achieved at {w.achieved[t]:.1f}" for t in news) + ")" \
+            if news else ""
+        self.out(f"[up] t={w.now():7.1f} s  tasks {len(w.achieved):2d}/{n}  robots "
+                 f"{w.robots_alive()}/{len(w.mission.robots)}{extra}")
+
+    def note(self, line: str) -> None:
+        self.out(f"[up] {line}")
+
+    def stop(self) -> None:
+        pass
+
+
+class LiveView:
+    """The monitor's live view in a rich Live display, fed by the launcher's own bus."""
+
+    def __init__(self, watch: RunWatch, mission: Mission, view: Any, state: Any) -> None:
+        from rich.console import Console
+        from rich.live import Live
+
+        self.watch, self.view = watch, view
+        self.reducer = state
+        self.console = Console()
+        self.live = Live(console=self.console, refresh_per_second=4, transient=False)
+        self.notes: list[str] = []
+        self._next = 0.0
+        watch.on_message.append(self._message)
+        watch.on_liveness.append(self._liveness)
+
+    def _message(self, t: float, key: str, env: Any) -> None:
+        self.reducer.on_message(t, key, env)
+
+    def _liveness(self, t: float, node: str, up: bool) -> None:
+        self.reducer.on_liveliness(t, node, up)
+
+    def start(self) -> None:
+        self.live.start()
+
+    def update(self) -> None:
+        self.watch.news.clear()
+        wall = time.monotonic()
+        if wall >= self._next:
+            self._next = wall + 0.25
+            self.live.update(self.view(self.reducer), refresh=True)
+
+    def note(self, line: str) -> None:
+        self.console.print(f"[up] {line}")
+
+    def stop(self) -> None:
+        self.live.stop()
+
+
+def make_progress(watch: RunWatch, mission: Mission, headless: bool):
+    """The live view on a terminal (unless headless), else progress lines."""
+    if not headless and sys.stdout.isatty():
+        live = _live_view(watch, mission)
+        if live is not None:
+            return live
+    return ProgressLines(watch)
+
+
+def _live_view(watch: RunWatch, mission: Mission) -> LiveView | None:
+    try:
+        from monitor import state, view  # provided by the monitor's live view
+    except ImportError:
+        return None
+    reducer_cls = getattr(state, "MonitorState", None) or getattr(state, "State", None)
+    render = getattr(view, "render", None)
+    if reducer_cls is None or render is None:
+        return None
+    return LiveView(watch, mission, render, reducer_cls(mission))
