@@ -28,6 +28,7 @@ def _register() -> None:
     from . import cmd_sim; cmd_sim.register(app)  # noqa: E702
     from . import cmd_agent; cmd_agent.register(app)  # noqa: E702
     from . import cmd_up; cmd_up.register(app)  # noqa: E702
+    from . import cmd_kill; cmd_kill.register(app)  # noqa: E702
 
 
 _register()
