@@ -153,24 +153,29 @@ class AgentRuntime:
     # ------------------------------------------------------------------ loop
 
     def run(self) -> None:
-        """The loop: poll the bus until the next wake-up, tick, refresh the snapshot."""
-        cfg = self.cfg
+        """The loop, until `stop()`."""
         while not self._stop:
-            due = min(self._wake_at, self._next_tick)
-            wait = min(self.clock.wall_until(due, self.wall()), cfg.max_poll)
-            self.bus.poll(timeout=wait)
-            now = self.now()
-            if now >= due - 1e-9:
-                if now >= self._wake_at - 1e-9:
-                    self._wake_at = math.inf
-                self._next_tick = now + cfg.tick_period
-                self._batch.append(Tick(now))
-            self._flush()
-            wall = self.wall()
-            if wall - self._reconciled >= cfg.reconcile_every:
-                self._reconciled = wall
-                self.bus.alive_nodes()  # a missed liveliness change comes through poll()
-            self._refresh_snapshot()
+            self.step()
+
+    def step(self) -> None:
+        """One turn: poll the bus until the next wake-up (bounded), tick when due, feed the
+        turn's events to the core as one batch, refresh the snapshot."""
+        cfg = self.cfg
+        due = min(self._wake_at, self._next_tick)
+        wait = min(self.clock.wall_until(due, self.wall()), cfg.max_poll)
+        self.bus.poll(timeout=wait)
+        now = self.now()
+        if now >= due - 1e-9:
+            if now >= self._wake_at - 1e-9:
+                self._wake_at = math.inf
+            self._next_tick = now + cfg.tick_period
+            self._batch.append(Tick(now))
+        self._flush()
+        wall = self.wall()
+        if wall - self._reconciled >= cfg.reconcile_every:
+            self._reconciled = wall
+            self.bus.alive_nodes()  # a missed liveliness change comes through poll()
+        self._refresh_snapshot()
 
     def stop(self) -> None:
         """Ask the loop to return (safe from a signal handler)."""

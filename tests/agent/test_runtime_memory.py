@@ -1,0 +1,98 @@
+"""The agent runtime over the in-memory bus: start-up order, held events, snapshots, body feed.
+
+The wall clock is injected (each reading advances it a little), the world is played by a bare
+bus that publishes `world/state` and answers `snapshot/world`, so these tests run in
+milliseconds; tests/integration runs the same runtime as real processes over Zenoh.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+
+from agent.core import DecisionCore
+from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
+from missions.loader import load_mission
+from protocol.memory_network import MemoryNetwork
+from protocol.messages import Command, RobotState, Snapshot, Status, TaskBelief, WorldState
+
+MISSION = load_mission("missions/smoke.toml")
+
+
+def ticking(step: float = 0.01):
+    counter = itertools.count()
+    return lambda: next(counter) * step
+
+
+def world_state(t: float, moved: float = 0.0) -> WorldState:
+    robots = tuple(RobotState(id=r.id, x=r.pose[0] + moved, y=r.pose[1], theta=0.0,
+                              battery=100.0) for r in MISSION.robots)
+    return WorldState(time=t, robots=robots, speed=1.0)
+
+
+@pytest.fixture
+def net():
+    return MemoryNetwork(seed=1)
+
+
+def make_agents(net, wall):
+    return {r.id: AgentRuntime(DecisionCore(MISSION, r.id), net.bus(r.id, MISSION.id),
+                               RuntimeConfig(world_timeout=2.0), wall=wall)
+            for r in MISSION.robots}
+
+
+def test_the_runtime_waits_for_the_world_and_says_so(net) -> None:
+    rt = make_agents(net, ticking())["r1"]
+    rt.setup()
+    with pytest.raises(NoWorld, match="no world/state .* mission 'smoke' within 2 s"):
+        rt.wait_world()
+    rt.stop()
+    assert rt.wait_world() is False  # stopped: returns instead of waiting
+
+
+def test_start_up_order_snapshots_and_the_first_turns(net) -> None:
+    world = net.bus("world", MISSION.id)
+    commands: list[Command] = []
+    statuses: list[Status] = []
+    world.subscribe(world.keys.family_all("cmd"), lambda k, e: commands.append(e.body))
+    world.subscribe(world.keys.family_all("status"), lambda k, e: statuses.append(e.body))
+    achieved = TaskBelief(task="carry-can", state="achieved", start=1.0, end=4.0)
+    world.declare_queryable(world.keys.snapshot("world"), lambda k, p: [
+        Snapshot(node="world", role="world", time=5.0, tasks=(achieved,))])
+    world.declare_token()
+    agents = make_agents(net, ticking())
+    for rt in agents.values():
+        rt.setup()
+    # Tokens are up once subscribed; nobody answers snapshots before its core runs.
+    assert {"r1", "r2", "r3"} <= world.alive_nodes()
+    assert world.get(world.keys.snapshot("r1")) == []
+    world.publish(world_state(5.0), sim_time=5.0)
+    for rt in agents.values():
+        assert rt.wait_world() is True
+        assert rt.now() >= 5.0
+    for rt in agents.values():
+        rt.start()
+    r1 = agents["r1"]
+    # Peers' liveliness was held and fed before the start; the world's snapshot was merged.
+    assert r1.core.b.alive == {"r1", "r2", "r3"}
+    assert r1.core.b.tasks["carry-can"].achieved and r1.fed["Start"] == 1
+    assert r1.fed["PeerJoined"] == 2
+    replies = world.get(world.keys.snapshot("r1"))
+    assert len(replies) == 1 and replies[0].body.role == "agent"
+    assert {tb.task: tb.state for tb in replies[0].body.tasks}["carry-can"] == "achieved"
+    # A few loop turns with the body moving: body updates, decisions, commands, heartbeats.
+    for i in range(1, 30):
+        world.publish(world_state(5.0 + 0.1 * i, moved=0.05 * i), sim_time=5.0 + 0.1 * i)
+        for rt in agents.values():
+            rt.step()
+        world.poll()
+    assert r1.fed["BodyUpdate"] >= 2
+    assert commands and {c.robot for c in commands} <= {"r1", "r2", "r3"}
+    assert all(c.task != "carry-can" for c in commands)  # achieved per the snapshot
+    assert {s.robot for s in statuses} == {"r1", "r2", "r3"}
+    for rt in agents.values():
+        rt.stop()
+        rt.run()  # returns at once
+        rt.bus.close()
+    assert not ({"r1", "r2", "r3"} & world.alive_nodes())
