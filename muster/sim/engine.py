@@ -20,6 +20,7 @@ from agent.strategy import CoreConfig
 from missions.model import Mission
 from monitor.events import EventLog
 from monitor.observer import Observer
+from monitor.summary import summarize
 from protocol.keys import WORLD_NODE
 from protocol.memory_bus import MemoryNetwork
 from protocol.messages import Command, Envelope, TaskEvent
@@ -195,6 +196,7 @@ class Simulation:
             self._pump()
         makespan = max(self._achieved_at.values(), default=0.0)
         achieved = len(self._achieved_at) == n_tasks
+        self.observer.flush_messages(self.net.now)
         self.log.add(self.net.now, "run_end", achieved=achieved, makespan=round(makespan, 6),
                      reason="achieved" if achieved else "stalled or timed out")
         self.log.close()
@@ -258,28 +260,13 @@ class Simulation:
 
     # ------------------------------------------------------------------ results
     def _result(self, achieved: bool, makespan: float, wall: float) -> SimResult:
-        tasks = []
-        starts: dict[str, dict] = {}
-        for ev in self.log.events:
-            if ev["kind"] == "task_started":
-                starts.setdefault(ev["task"], ev)
-        for t in self.m.tasks:
-            st = starts.get(t.id)
-            tasks.append({
-                "id": t.id,
-                "state": "achieved" if t.id in self._achieved_at else "not achieved",
-                "start": round(st["t"], 6) if st else None,
-                "end": round(self._achieved_at[t.id], 6) if t.id in self._achieved_at else None,
-                "coalition": st["robots"] if st else [],
-            })
-        msgs = dict(sorted(self.observer.messages.items()))
-        return SimResult(
-            mission=self.m.id, strategy=self.o.strategy, robots=len(self.m.robots),
-            seed=self.o.seed, achieved=achieved, makespan=makespan, wall_seconds=wall,
-            tasks=tasks, messages=msgs, messages_total=sum(msgs.values()), killed=self.killed,
-            reallocations=self.observer.reallocations, events=self.log.events,
-            decisions=sum(c.decisions for c in self.cores.values()),
-            path_length={r: round(d, 3) for r, d in self.world.distance.items()})
+        # One summary for sim and real runs (monitor.summary), from the event log; the engine
+        # adds what only it knows: the wall time it measured, decisions, exact path lengths.
+        s = summarize(self.log.events, self.m)
+        s.update(achieved=achieved, makespan=makespan, wall_seconds=wall)
+        return SimResult(**s, events=self.log.events,
+                         decisions=sum(c.decisions for c in self.cores.values()),
+                         path_length={r: round(d, 3) for r, d in self.world.distance.items()})
 
 
 def simulate(mission: Mission, options: SimOptions | None = None,
