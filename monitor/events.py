@@ -23,9 +23,10 @@ other fields per kind are:
 | messages           | counts ({type: n}), by_task ({task: {type: n}}), rejected          |
 |                    | ({reason: n}); cumulative since the run started                    |
 | pose               | robot, x, y, battery (low rate: a robot moved >= POSE_MIN_DIST m)  |
-| monitor_restart    | a monitor took over an existing log (fields: recovered, a count    |
-|                    | of records it reconstructed from snapshots)                        |
-| run_end            | achieved, makespan, reason (+ strategy when run_start had none)    |
+| monitor_restart    | resumed (records read): a monitor took over an existing log; the   |
+|                    | records it reconstructs from snapshots follow, `recovered: true`   |
+| run_end            | achieved, makespan, reason (+ strategy when run_start had none);   |
+|                    | the monitor writes one when every task is achieved, or on SIGTERM  |
 
 Optional fields on any record:
 - `wall`: wall-clock time (unix seconds) the monitor wrote it; real runs only (`muster sim`

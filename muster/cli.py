@@ -29,6 +29,9 @@ def _register() -> None:
     from . import cmd_agent; cmd_agent.register(app)  # noqa: E702
     from . import cmd_up; cmd_up.register(app)  # noqa: E702
     from . import cmd_kill; cmd_kill.register(app)  # noqa: E702
+    from . import cmd_monitor; cmd_monitor.register(app)  # noqa: E702
+    from . import cmd_watch; cmd_watch.register(app)  # noqa: E702
+    from . import cmd_report; cmd_report.register(app)  # noqa: E702
 
 
 _register()

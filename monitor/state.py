@@ -1,0 +1,461 @@
+"""The monitor's reducer: a mission's live picture from protocol traffic, liveliness and
+snapshots (DESIGN.md §7). Pure: every input carries the wall time it was seen at; nothing here
+reads a clock, a socket or a file (the event log it feeds is injected).
+
+    state = MissionState(mission)                    # or MissionState(mission, log=EventLog(...))
+    state.on_message(env, wall)                      # every accepted Envelope
+    state.on_liveliness(node, alive, wall)
+    state.rebuild(snapshots, wall)                   # replies to `get snapshot/*`
+    state.tick(wall)                                 # time passes (rates, sim clock)
+
+Coalitions, achievements, deaths and reallocations are tracked by the embedded
+`monitor.observer.Observer`, so the live view, the event log and the invariant checker agree on
+what happened; the records it emits also make the event feed.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, deque
+from dataclasses import dataclass, field
+
+from missions.model import Mission
+from protocol.keys import WORLD_NODE
+from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Member, Snapshot,
+                               Status, TaskBelief, TaskEvent, WorldState)
+
+from .events import Event, EventLog
+from .feed import FeedItem, feed_item
+from .observer import Coalition, Observer
+
+# Display states of a task, in the order the view lists them.
+TASK_STATES = ("executing", "forming", "auctioned", "active", "waiting", "achieved")
+TASK_STATE_DOC = {
+    "executing": "a coalition works on it (the world reports it started)",
+    "forming": "a coalition was awarded and is assembling",
+    "auctioned": "an auction or intent is open, no coalition yet",
+    "active": "every dependency achieved, nobody on it yet (the DAG frontier)",
+    "waiting": "some dependency is not achieved yet (waits_on lists them)",
+    "achieved": "the world reported it achieved",
+}
+LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
+MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
+
+
+@dataclass
+class TaskInfo:
+    id: str
+    type: str
+    deps: tuple[str, ...]
+    reqno: int
+    world: str = "pending"  # the last TaskEvent state (or the world snapshot's)
+    progress: float = 0.0
+    detail: str = ""
+    auction: str = ""  # open auction id, "" when none
+    auctioneer: str = ""
+    intents: dict[str, float] = field(default_factory=dict)  # robot -> cost
+    start: float | None = None
+    end: float | None = None
+    had_coalition: bool = False
+
+
+@dataclass
+class RobotInfo:
+    id: str
+    type: str
+    capabilities: tuple[str, ...]
+    capacity: float
+    alive: bool | None = None  # None: not heard of yet
+    x: float = 0.0
+    y: float = 0.0
+    theta: float = 0.0
+    battery: float = 0.0
+    state: str = ""
+    task: str = ""
+    role: int = -1
+    strategy: str = ""
+    last_heard: float | None = None  # wall s of its last status
+    stopped: bool = False
+    carrying: str = ""
+    killed: bool = False
+
+
+@dataclass
+class _WorldClock:
+    time: float
+    wall: float
+    speed: float
+
+
+class MissionState:
+    """Everything the live view shows, kept up to date by the monitor's inputs.
+
+    Args:
+        mission: the mission as run (fleet resized already).
+        log: where the observer's records go (the monitor's events.jsonl); None keeps them only
+            in the feed.
+        feed_size: how many notable events the feed keeps.
+        rate_window: wall seconds over which message rates are averaged.
+    """
+
+    def __init__(self, mission: Mission, *, log: EventLog | None = None, feed_size: int = 40,
+                 rate_window: float = 5.0):
+        self.mission = mission
+        self.log = log if log is not None else EventLog(keep=False)
+        self.log.listeners.append(self._on_record)
+        self.observer = Observer(self.log, tuple(r.id for r in mission.robots))
+        self.tasks = {t.id: TaskInfo(t.id, t.type, t.deps, t.reqno) for t in mission.tasks}
+        self.robots = {r.id: _robot(mission, r.id) for r in mission.robots}
+        self.statuses: dict[str, Status] = {}
+        self.nodes: set[str] = set()  # other live nodes (world, monitor, launcher...)
+        self.feed: deque[FeedItem] = deque(maxlen=feed_size)
+        self.rejected: dict[str, int] = {}
+        self.rate_window = rate_window
+        self.sim_time = 0.0
+        self.wall = 0.0
+        self.wall0: float | None = None
+        self._world: _WorldClock | None = None
+        self._buckets: deque[tuple[int, Counter[str]]] = deque()
+
+    # ================================================================== inputs
+    def on_message(self, env: Envelope, wall: float) -> None:
+        """One accepted message, seen at `wall`."""
+        self._advance(wall)
+        if env.sender == WORLD_NODE or self._world is None:
+            self.sim_time = max(self.sim_time, env.sim_time)
+        self._count(env.type, wall)
+        body = env.body
+        match body:
+            case Status():
+                self._status(body, wall)
+            case WorldState():
+                self._world_state(body, wall)
+            case Intent():
+                self._intent(env.sender, body)
+            case Auction():
+                self._auction(env.sender, body)
+            case Award():
+                ti = self.tasks.get(body.task)
+                if ti is not None:
+                    ti.auction, ti.auctioneer = "", ""
+                    ti.intents.clear()
+            case TaskEvent():
+                self._task_event(body)
+            case Fault():
+                self._note("fault", f"fault {body.kind} on {body.target} (from {env.sender})",
+                           "warn")
+            case _:
+                pass
+        self.observer.on_message(self.sim_time, env.sender, body)
+
+    def resume(self, events: list[Event]) -> None:
+        """Take over an existing event log (a restarted monitor): the observer's state, task
+        times and the feed's tail come from it; nothing is logged again."""
+        self.observer.resume(events)
+        for rec in events:
+            self._on_record(rec)
+            self.sim_time = max(self.sim_time, rec["t"])
+        for rid, robot in self.robots.items():
+            if rid in self.observer.alive:
+                robot.alive = True
+            elif rid in self.observer.dead:
+                robot.alive = False
+
+    def on_liveliness(self, node: str, alive: bool, wall: float, **extra: object) -> None:
+        """A liveliness token appeared (alive) or vanished."""
+        self._advance(wall)
+        robot = self.robots.get(node)
+        if robot is None:
+            (self.nodes.add if alive else self.nodes.discard)(node)
+            if node == WORLD_NODE:
+                self._note("node", f"world {'up' if alive else 'gone'}",
+                           None if alive else "death")
+            return
+        robot.alive = alive
+        self.observer.on_liveliness(self.sim_time, node, alive, **extra)
+
+    def killed(self, robot: str, wall: float) -> None:
+        """A fault injected by whoever runs the mission (launcher, `muster kill`)."""
+        self._advance(wall)
+        if robot in self.robots:
+            self.robots[robot].killed = True
+        self.observer.killed(self.sim_time, robot)
+
+    def rebuild(self, snapshots: list[Snapshot], wall: float, *, restart: bool = False) -> int:
+        """Seed the picture from `get snapshot/*` replies (world first: it is the authority on
+        achievement). With `restart` (a monitor taking over a log), coalitions the log shows
+        live that no agent confirms are closed. Returns the number of records recovered."""
+        self._advance(wall)
+        before = len(self.feed_records)
+        order = sorted(snapshots, key=lambda s: (s.role != "world", s.node))
+        confirmed: set[str] = set()
+        for snap in order:
+            confirmed |= self.on_snapshot(snap, wall)
+        if restart and any(s.role == "agent" for s in snapshots):
+            self.observer.close_unconfirmed(self.sim_time, confirmed)
+        return len(self.feed_records) - before
+
+    def on_snapshot(self, snap: Snapshot, wall: float) -> set[str]:
+        """One snapshot; returns the auction ids of the live coalitions it shows."""
+        self._advance(wall)
+        if snap.role == "world":
+            self.sim_time = max(self.sim_time, snap.time)
+        for st in snap.status:
+            if st.robot in self.robots:
+                self._status(st, wall)
+        for node in snap.alive:
+            robot = self.robots.get(node)
+            if robot is not None and robot.alive is None:
+                robot.alive = True
+        live: set[str] = set()
+        for tb in snap.tasks:
+            if tb.task in self.tasks and self._belief(snap, tb):
+                live.add(tb.auction_id)
+        return live
+
+    def reconcile_alive(self, nodes: set[str], wall: float) -> None:
+        """The nodes alive now (asked of the network): robots the log believed alive that are
+        gone died while nobody listened."""
+        self._advance(wall)
+        for robot in sorted(self.observer.alive - nodes):
+            self.on_liveliness(robot, False, wall, recovered=True)
+        for node in sorted(nodes):
+            if node in self.robots and node not in self.observer.alive:
+                self.on_liveliness(node, True, wall)
+            elif node not in self.robots:
+                self.nodes.add(node)
+
+    def set_rejected(self, counts: dict[str, int]) -> None:
+        """Messages the receiving bus dropped, by reason (protocol.inbound.REASONS)."""
+        self.rejected = dict(counts)
+
+    def tick(self, wall: float) -> None:
+        """Time passes without input: rates decay, the sim clock runs on."""
+        self._advance(wall)
+
+    # ================================================================== queries
+    @property
+    def feed_records(self) -> list[FeedItem]:
+        return list(self.feed)
+
+    def task_state(self, task_id: str) -> str:
+        ti = self.tasks[task_id]
+        if task_id in self.observer.achieved or ti.world == "achieved":
+            return "achieved"
+        live = self.coalitions_of(task_id)
+        if any(c.executing for c in live) and ti.world != "interrupted":
+            return "executing"
+        if not ti.had_coalition and ti.world in ("started", "progress", "blocked"):
+            return "executing"
+        if live:
+            return "forming"
+        if ti.auction or ti.intents:
+            return "auctioned"
+        return "waiting" if self.waits_on(task_id) else "active"
+
+    def waits_on(self, task_id: str) -> tuple[str, ...]:
+        """The task's dependencies not achieved yet."""
+        return tuple(d for d in self.tasks[task_id].deps if self.task_state(d) != "achieved")
+
+    def coalitions_of(self, task_id: str) -> list[Coalition]:
+        return [c for c in self.observer.live() if c.task == task_id]
+
+    @property
+    def coalitions(self) -> list[Coalition]:
+        """Live coalitions, forming and working, oldest first."""
+        return sorted(self.observer.live(), key=lambda c: (c.since, c.auction_id))
+
+    @property
+    def speed(self) -> float | None:
+        """The world's sim seconds per wall second, once a world/state was seen."""
+        return self._world.speed if self._world is not None else None
+
+    @property
+    def achieved(self) -> int:
+        return sum(1 for t in self.tasks if self.task_state(t) == "achieved")
+
+    @property
+    def messages(self) -> Counter[str]:
+        return self.observer.messages
+
+    def rates(self) -> dict[str, float]:
+        """Messages per wall second by type, over the last `rate_window` seconds."""
+        if self.wall0 is None:
+            return {}
+        span = max(1.0, min(self.rate_window, self.wall - self.wall0))
+        lo = int(self.wall - self.rate_window)
+        total: Counter[str] = Counter()
+        for sec, counts in self._buckets:
+            if sec > lo:
+                total.update(counts)
+        return {k: v / span for k, v in sorted(total.items())}
+
+    def to_snapshot(self, node: str = "monitor") -> Snapshot:
+        """This picture as a `Snapshot` (what `snapshot/monitor` answers)."""
+        tasks = []
+        for tid, ti in self.tasks.items():
+            live = self.coalitions_of(tid)
+            c = live[-1] if live else None
+            members = tuple(Member(robot=r, role=max(0, c.roles.get(r, 0)), cost=0.0)
+                            for r in sorted(c.members)) if c else ()
+            tasks.append(TaskBelief(task=tid, state=self.task_state(tid),
+                                    auction_id=c.auction_id if c else "", coalition=members,
+                                    start=ti.start if ti.start is not None else -1.0,
+                                    end=ti.end if ti.end is not None else -1.0))
+        alive = sorted({r for r, ri in self.robots.items() if ri.alive} | self.nodes)
+        return Snapshot(node=node, role="monitor", time=self.sim_time, tasks=tuple(tasks),
+                        alive=tuple(alive), status=tuple(self.statuses[r]
+                                                        for r in sorted(self.statuses)))
+
+    def to_json(self) -> dict:
+        """The picture as plain data (`muster status --json`)."""
+        return {
+            "mission": self.mission.id,
+            "sim_time": round(self.sim_time, 3),
+            "achieved": self.achieved,
+            "total": len(self.tasks),
+            "tasks": [{"id": tid, "state": self.task_state(tid), "type": ti.type,
+                       "coalition": sorted(self.coalitions_of(tid)[-1].members)
+                       if self.coalitions_of(tid) else [],
+                       "waits_on": list(self.waits_on(tid)), "progress": round(ti.progress, 3),
+                       "start": ti.start, "end": ti.end} for tid, ti in self.tasks.items()],
+            "robots": [{"id": r.id, "type": r.type, "alive": r.alive, "x": round(r.x, 3),
+                        "y": round(r.y, 3), "battery": round(r.battery, 2), "state": r.state,
+                        "task": r.task, "role": r.role, "capabilities": list(r.capabilities)}
+                       for r in self.robots.values()],
+            "coalitions": [{"task": c.task, "auction_id": c.auction_id, "leader": c.leader,
+                            "members": sorted(c.members), "ready": sorted(c.ready),
+                            "state": "working" if c.executing else "forming"}
+                           for c in self.coalitions],
+            "messages": dict(sorted(self.messages.items())),
+            "rates": {k: round(v, 3) for k, v in self.rates().items()},
+            "rejected": dict(sorted(self.rejected.items())),
+            "reallocations": self.observer.reallocations,
+            "feed": [{"t": f.t, "kind": f.kind, "text": f.text, "flag": f.flag}
+                     for f in self.feed],
+        }
+
+    # ================================================================== internals
+    def _advance(self, wall: float) -> None:
+        if self.wall0 is None:
+            self.wall0 = wall
+        self.wall = max(self.wall, wall)
+        w = self._world
+        if w is not None:
+            ahead = min(max(self.wall - w.wall, 0.0), MAX_EXTRAPOLATION) * w.speed
+            self.sim_time = max(self.sim_time, w.time + ahead)
+        sec = int(self.wall)
+        while self._buckets and self._buckets[0][0] <= sec - self.rate_window - 1:
+            self._buckets.popleft()
+
+    def _count(self, type_name: str, wall: float) -> None:
+        sec = int(wall)
+        if not self._buckets or self._buckets[-1][0] < sec:
+            self._buckets.append((sec, Counter()))
+        self._buckets[-1][1][type_name] += 1
+
+    def _status(self, st: Status, wall: float) -> None:
+        robot = self.robots.get(st.robot)
+        if robot is None:
+            return
+        self.statuses[st.robot] = st
+        if self._world is None:
+            robot.x, robot.y, robot.theta, robot.battery = st.x, st.y, st.theta, st.battery
+        robot.state, robot.task, robot.role, robot.strategy = st.state, st.task, st.role, \
+            st.strategy
+        robot.last_heard = wall
+
+    def _world_state(self, ws: WorldState, wall: float) -> None:
+        self._world = _WorldClock(ws.time, wall, ws.speed)
+        self.sim_time = max(self.sim_time, ws.time)
+        for rs in ws.robots:
+            robot = self.robots.get(rs.id)
+            if robot is not None:
+                robot.x, robot.y, robot.theta, robot.battery = rs.x, rs.y, rs.theta, rs.battery
+                robot.stopped, robot.carrying = rs.stopped, rs.carrying
+
+    def _intent(self, sender: str, it: Intent) -> None:
+        ti = self.tasks.get(it.task)
+        if ti is not None:
+            if it.withdraw:
+                ti.intents.pop(sender, None)
+            else:
+                ti.intents[sender] = it.cost
+
+    def _auction(self, sender: str, au: Auction) -> None:
+        ti = self.tasks.get(au.task)
+        if ti is None:
+            return
+        if not au.cancel:
+            ti.auction, ti.auctioneer = au.auction_id, sender
+        elif ti.auction == au.auction_id:
+            ti.auction, ti.auctioneer = "", ""
+
+    def _task_event(self, ev: TaskEvent) -> None:
+        ti = self.tasks.get(ev.task)
+        if ti is None:
+            return
+        ti.world, ti.progress = ev.state, ev.progress
+        if ev.state == "started" and ti.start is None:
+            ti.start = self.sim_time
+        if ev.state == "blocked":
+            ti.detail = ev.detail or "blocked"
+            self._note("blocked", f"{ev.task} blocked: {ti.detail}"
+                       + (f" (needs {ev.reqno} robots)" if ev.reqno else ""), "warn")
+        if ev.reqno and ev.reqno != ti.reqno:
+            ti.reqno = ev.reqno
+
+    def _belief(self, snap: Snapshot, tb: TaskBelief) -> bool:
+        """Apply one task belief of a snapshot; True when it shows a live coalition."""
+        ti = self.tasks[tb.task]
+        obs = self.observer
+        if snap.role == "world":
+            ti.world = tb.state
+            if tb.start >= 0 and ti.start is None:
+                ti.start = tb.start
+            if tb.reqno:
+                ti.reqno = tb.reqno
+        if tb.state == "achieved":
+            end = tb.end if tb.end >= 0 else self.sim_time
+            obs.recover_achieved(end, tb.task)
+            return False
+        if snap.role == "world" or tb.state not in LIVE_BELIEFS or not tb.coalition:
+            return False
+        roles = {m.robot: m.role for m in tb.coalition}
+        obs.recover_coalition(self.sim_time, tb.task, tb.auction_id,
+                              _leader(tb.task, tb.auction_id, roles), roles,
+                              executing=tb.state == "executing", start=tb.start)
+        return True
+
+    def _on_record(self, rec: Event) -> None:
+        kind = rec["kind"]
+        if kind in ("award", "task_started"):
+            ti = self.tasks.get(rec["task"])
+            if ti is not None:
+                ti.had_coalition = True
+                if kind == "task_started" and ti.start is None:
+                    ti.start = rec["t"]
+        elif kind == "task_achieved":
+            ti = self.tasks.get(rec["task"])
+            if ti is not None and ti.end is None:
+                ti.end = rec["t"]
+        item = feed_item(rec)
+        if item is not None:
+            self.feed.append(item)
+
+    def _note(self, kind: str, text: str, flag: str | None) -> None:
+        self.feed.append(FeedItem(round(self.sim_time, 3), kind, text, flag))
+
+
+def _robot(mission: Mission, robot_id: str) -> RobotInfo:
+    r = mission.robot_by_id[robot_id]
+    rt = mission.robot_types[r.type]
+    return RobotInfo(robot_id, r.type, tuple(sorted(rt.cap_set)), rt.battery.capacity,
+                     x=r.pose[0], y=r.pose[1], theta=r.pose[2], battery=rt.battery.capacity)
+
+
+def _leader(task: str, auction_id: str, roles: dict[str, int]) -> str:
+    """The auctioneer named in an auction id (agents make them `<task>.<robot>.<n>`), else the
+    lowest member id, as agents themselves assume (agent.core._merge_snapshot)."""
+    rest = auction_id[len(task) + 1:] if auction_id.startswith(task + ".") else ""
+    robot = rest.rsplit(".", 1)[0] if "." in rest else ""
+    return robot if robot in roles else min(roles)
