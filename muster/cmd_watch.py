@@ -1,2 +1,174 @@
-def register(app):
-    pass
+"""`muster watch` (live view of a running mission) and `muster status` (one snapshot).
+
+Both attach from any terminal as a passive Zenoh client (no liveliness token: nobody sees
+them), feed their own reducer (monitor.state) and seed it from `get snapshot/*` first.
+
+Where to connect: --connect and --mission, or else the latest run directory under runs/ (or
+--run-dir): its pids.json, written by `muster up`, names the router endpoint (`router`) and the
+mission id (`mission`). The mission definition comes from the `mission` queryable (the monitor
+serves it), else from the run directory's mission.toml.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .errors import UsageError, user_errors
+
+
+@dataclass(frozen=True)
+class Target:
+    endpoint: str
+    mission: str
+    run_dir: Path | None
+
+
+def resolve_target(connect: str | None, mission: str | None,
+                   run_dir: str | None = None, root: Path | None = None) -> Target:
+    """--connect/--mission, completed from a run directory's pids.json (the latest under runs/
+    unless --run-dir names one). UsageError when neither says enough."""
+    from .rundir import RUNS_ROOT, RunDir, latest_run
+
+    if connect and mission:
+        return Target(connect, mission, Path(run_dir) if run_dir else None)
+    rd = RunDir(Path(run_dir)) if run_dir else latest_run(root or RUNS_ROOT)
+    table = rd.read_table()
+    return Target(connect or table.router, mission or table.mission, rd.path)
+
+
+def load_target_mission(bus, target: Target, timeout: float = 1.0):
+    """The Mission of a running run: from `get mission`, else the run directory's file."""
+    from missions.loader import load_mission, loads_mission
+    from monitor.attach import fetch_mission
+
+    doc = fetch_mission(bus, timeout)
+    if doc is not None:
+        return loads_mission(doc.toml, source=f"mission served on {target.endpoint}")
+    if target.run_dir is not None and (target.run_dir / "mission.toml").exists():
+        return load_mission(target.run_dir / "mission.toml")
+    raise UsageError(f"mission {target.mission!r}: nobody serves its definition at "
+                     f"{target.endpoint} (is the run up? is the mission id right?) and no "
+                     "run directory with mission.toml was given")
+
+
+def open_state(target: Target, listen: float = 0.0):
+    """A passive bus, a reducer attached to it and seeded from snapshots; (bus, state)."""
+    from monitor.attach import attach, fetch_snapshots
+    from monitor.state import MissionState
+    from protocol.bus import BusError
+    from protocol.zenoh_bus import ZenohBus
+
+    try:
+        bus = ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint)
+    except (BusError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        state = MissionState(load_target_mission(bus, target))
+        attach(bus, state, time.time)
+        state.rebuild(fetch_snapshots(bus), time.time())
+        deadline = time.time() + listen
+        while time.time() < deadline:
+            bus.poll(timeout=min(0.1, max(0.0, deadline - time.time())))
+        state.set_rejected(dict(bus.stats.rejected))
+        state.tick(time.time())
+    except BaseException:
+        bus.close()
+        raise
+    return bus, state
+
+
+def watch(
+    connect: Optional[str] = typer.Option(None, "--connect", "-e",
+                                          help="Router endpoint (default: the latest run's)."),
+    mission: Optional[str] = typer.Option(None, "--mission", "-m",
+                                          help="Mission id (default: the latest run's)."),
+    run_dir: Optional[str] = typer.Option(None, "--run-dir", help="Run directory to attach "
+                                                                  "to (default: latest)."),
+    refresh: float = typer.Option(4.0, "--refresh", help="Screen refreshes per second."),
+    duration: Optional[float] = typer.Option(None, "--duration",
+                                             help="Stop after S seconds (default: Ctrl-C)."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
+) -> None:
+    """Live view of a running mission: progress, tasks by state (the DAG frontier), robots,
+    coalitions, events, message rates. Ctrl-C to leave; the run is not affected.
+
+    Example: muster watch --connect tcp/127.0.0.1:7447 --mission warehouse
+    """
+    with user_errors(verbose):
+        if not refresh > 0:
+            raise UsageError(f"--refresh {refresh}: expected a positive rate")
+        run_watch(resolve_target(connect, mission, run_dir), refresh, duration)
+
+
+def run_watch(target: Target, refresh: float, duration: float | None) -> None:
+    from rich.console import Console
+    from rich.live import Live
+
+    from monitor.view import render
+
+    stop = []
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.append(True))
+    bus, state = open_state(target)
+    period = 1.0 / refresh
+    end = time.monotonic() + duration if duration is not None else float("inf")
+    try:
+        with Live(render(state), console=Console(), auto_refresh=False,
+                  transient=False) as live:
+            next_draw = 0.0
+            while not stop and time.monotonic() < end:
+                bus.poll(timeout=min(0.05, period))
+                now = time.monotonic()
+                if now >= next_draw:
+                    state.set_rejected(dict(bus.stats.rejected))
+                    state.tick(time.time())
+                    live.update(render(state), refresh=True)
+                    next_draw = now + period
+            state.tick(time.time())
+            live.update(render(state), refresh=True)
+    finally:
+        bus.close()
+
+
+def status(
+    connect: Optional[str] = typer.Option(None, "--connect", "-e",
+                                          help="Router endpoint (default: the latest run's)."),
+    mission: Optional[str] = typer.Option(None, "--mission", "-m",
+                                          help="Mission id (default: the latest run's)."),
+    run_dir: Optional[str] = typer.Option(None, "--run-dir", help="Run directory (default: "
+                                                                  "latest)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the picture as JSON."),
+    listen: float = typer.Option(1.0, "--listen", help="Seconds to listen after the "
+                                                       "snapshots (rates, fresh statuses)."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
+) -> None:
+    """One snapshot of a running mission (tables, or JSON with --json).
+
+    Example: muster status --json
+    """
+    with user_errors(verbose):
+        if listen < 0:
+            raise UsageError(f"--listen {listen}: expected seconds >= 0")
+        bus, state = open_state(resolve_target(connect, mission, run_dir), listen)
+        bus.close()
+    if as_json:
+        print(json.dumps(state.to_json(), indent=2))
+        return
+    from rich.console import Console
+
+    from monitor.view import render
+
+    Console().print(render(state))
+
+
+def register(app: typer.Typer) -> None:
+    app.command("watch")(watch)
+    app.command("status")(status)

@@ -1,0 +1,142 @@
+"""What `muster report` computes from an event log beyond the summary (DESIGN.md §7): robot
+tracks and path lengths, messages per task by type, execution intervals (the Gantt chart's
+bars), and for each death the time to detect it and to reassign the work it freed.
+
+Times are sim seconds (`t`); where records carry wall stamps (real runs), latencies are also
+given in wall seconds, which is what a person waiting for the recovery experiences.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .events import Event
+
+Track = list[tuple[float, float, float]]  # (t, x, y)
+
+
+def tracks(events: list[Event]) -> dict[str, Track]:
+    """Each robot's `pose` samples, in log order."""
+    out: dict[str, Track] = {}
+    for e in events:
+        if e["kind"] == "pose":
+            out.setdefault(e["robot"], []).append((e["t"], float(e["x"]), float(e["y"])))
+    return out
+
+
+def path_lengths(tr: dict[str, Track]) -> dict[str, float]:
+    """Metres driven per robot: the polyline through its pose samples (a lower bound; samples
+    are at least observer.POSE_MIN_DIST apart)."""
+    return {r: round(sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(pts, pts[1:])), 3)
+            for r, pts in sorted(tr.items())}
+
+
+def messages_per_task(events: list[Event]) -> dict[str, dict[str, int]]:
+    """{task: {message type: count}} from the last `messages` record."""
+    last = next((e for e in reversed(events) if e["kind"] == "messages"), None)
+    return {k: dict(v) for k, v in sorted((last or {}).get("by_task", {}).items())}
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A coalition's time on a task: forming (award to start) and executing (start to end)."""
+
+    task: str
+    auction_id: str
+    robots: tuple[str, ...]
+    awarded: float | None
+    start: float
+    end: float
+    outcome: str  # "achieved" | "interrupted" | "running" (still on it when the log ends)
+
+
+def intervals(events: list[Event]) -> list[Interval]:
+    """Execution intervals, from task_started to the matching task_interrupted/task_achieved."""
+    awarded: dict[str, float] = {}
+    open_: dict[tuple[str, str], Event] = {}
+    out: list[Interval] = []
+
+    def close(key: tuple[str, str], t: float, outcome: str) -> None:
+        st = open_.pop(key)
+        out.append(Interval(key[0], key[1], tuple(st["robots"]), awarded.get(key[1]),
+                            st["t"], t, outcome))
+
+    for e in events:
+        k = e["kind"]
+        if k == "award":
+            awarded.setdefault(e["auction_id"], e["t"])
+        elif k == "task_started":
+            open_[(e["task"], e["auction_id"])] = e
+        elif k == "task_interrupted" and (e["task"], e["auction_id"]) in open_:
+            close((e["task"], e["auction_id"]), e["t"], "interrupted")
+        elif k == "task_achieved":
+            for key in [key for key in open_ if key[0] == e["task"]]:
+                close(key, e["t"], "achieved")
+    end = events[-1]["t"] if events else 0.0
+    for key in list(open_):
+        close(key, end, "running")
+    return sorted(out, key=lambda i: (i.start, i.task))
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """One robot's death and what followed."""
+
+    robot: str
+    killed_t: float | None  # fault injected (robot_killed), when the log has it
+    dead_t: float | None  # death observed (robot_dead)
+    detection_s: float | None  # killed -> dead: wall seconds when stamped, else sim seconds
+    reassigned: tuple[str, ...]  # tasks it held that got a new coalition
+    reassign_s: float | None  # killed (or dead) -> first reassignment, same clock rule
+    clock: str  # "wall" or "sim": which clock the latencies are on
+
+
+def recoveries(events: list[Event]) -> list[Recovery]:
+    """For each killed or dead robot: detection and reassignment latencies."""
+    out: list[Recovery] = []
+    robots = []
+    for e in events:
+        if e["kind"] in ("robot_killed", "robot_dead") and e["robot"] not in robots:
+            robots.append(e["robot"])
+    for robot in robots:
+        killed = next((e for e in events if e["kind"] == "robot_killed" and e["robot"] == robot),
+                      None)
+        after = killed["t"] if killed else -math.inf
+        dead = next((e for e in events if e["kind"] == "robot_dead" and e["robot"] == robot
+                     and e["t"] >= after), None)
+        origin = killed or dead
+        held = _held_tasks(events, robot, dead["t"] if dead else origin["t"])
+        again = [e for e in events if e["kind"] == "reassigned" and e["task"] in held
+                 and e["t"] >= origin["t"]]
+        walls = all("wall" in x for x in (origin, dead, *again[:1]) if x is not None)
+        key = "wall" if walls else "t"
+        det = dead[key] - killed[key] if killed and dead else None
+        re = again[0][key] - origin[key] if again else None
+        out.append(Recovery(robot, killed["t"] if killed else None, dead["t"] if dead else None,
+                            _r(det), tuple(sorted({e["task"] for e in again})), _r(re),
+                            "wall" if walls else "sim"))
+    return out
+
+
+def _held_tasks(events: list[Event], robot: str, until: float) -> set[str]:
+    """Unachieved tasks whose live coalition had `robot` when it died (award membership)."""
+    held: dict[str, str] = {}  # auction id -> task
+    done: set[str] = set()
+    for e in events:
+        if e["t"] > until and e["kind"] != "robot_dead":
+            break
+        k = e["kind"]
+        if k == "award" and robot in e["members"]:
+            held[e["auction_id"]] = e["task"]
+        elif k == "leave" and e["robot"] == robot:
+            held.pop(e["auction_id"], None)
+        elif k == "task_achieved":
+            done.add(e["task"])
+        elif k == "robot_dead" and e["robot"] == robot:
+            break
+    return {t for t in held.values() if t not in done}
+
+
+def _r(x: float | None) -> float | None:
+    return None if x is None else round(x, 4)
