@@ -36,7 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
-from protocol.messages import Envelope, Snapshot, TaskEvent, WorldState
+from protocol.messages import Command, Envelope, Snapshot, TaskEvent, WorldState
 
 from .bodyfeed import BodyFeed
 from .clock import WorldClock
@@ -138,6 +138,9 @@ class AgentRuntime:
                  ", ".join(sorted(s.node for s in snaps)) or "nobody")
         held, self._held = self._held, []
         now = self.now()
+        # The body starts from rest: whatever a previous incarnation of this robot commanded
+        # (it was killed mid-task) is cancelled before the core decides anew.
+        self.bus.publish(Command(robot=self.me, kind="stop"), sim_time=now)
         # Peers' liveliness first, as in the simulator: the first decision sees who is there.
         self._batch = [make(now) for live, make in held if live]
         self._batch.append(Start(now, snaps))

@@ -2,9 +2,10 @@
 
 Both read the run's pids.json (the latest run under runs/ unless a run directory is given).
 `kill` SIGKILLs the process group of one robot (or the monitor), a crash as far as the others
-can tell. `revive` starts it again with the same command line, its output appended to its log,
-records the new pid in pids.json (the launcher re-reads it when it stops the run, so the revived
-process is stopped too) and waits until its liveliness token is seen.
+can tell, and stops the robot's body in the world (muster.crash). `revive` starts it again with
+the same command line, its output appended to its log, records the new pid in pids.json (the
+launcher re-reads it when it stops the run, so the revived process is stopped too), lets its
+body move again and waits until its liveliness token is seen.
 """
 
 from __future__ import annotations
@@ -13,10 +14,18 @@ import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from monitor.events import append_event, event
+from protocol.messages import Fault, WorldState
 
 from .children import alive, signal_group, spawn_detached
+from .crash import crash_faults, revive_faults
 from .errors import UsageError
 from .rundir import ProcInfo, RunDir, RunTable, latest_run, revived
+
+if TYPE_CHECKING:
+    from protocol.zenoh_bus import ZenohBus
 
 CONTROLLABLE = ("agent", "monitor")  # the router and the world are the run itself
 
@@ -48,7 +57,15 @@ def kill(name: str, run_dir: str | Path | None = None) -> ProcInfo:
     if not alive(t.info.pid):
         raise UsageError(f"{name} is not running (pid {t.info.pid} has exited); "
                          f"`muster revive {name}` starts it again")
+    wall = time.time()
     signal_group(t.info.pgid, signal.SIGKILL)
+    if t.info.role == "agent":
+        with _bus(f"kill-{name}", t.table) as bus:
+            ws = _world_state(bus)
+            _publish_faults(bus, crash_faults(name, ws))
+        # Into the monitor's log, as the launcher does for --kill.
+        append_event(t.run.events, event(ws.time if ws else 0.0, "robot_killed", robot=name,
+                                         wall=round(wall, 6)))
     return t.info
 
 
@@ -59,30 +76,52 @@ def revive(name: str, run_dir: str | Path | None = None, timeout: float = 30.0) 
     if alive(t.info.pid):
         raise UsageError(f"{name} is still running (pid {t.info.pid}); `muster kill {name}` "
                          "first")
-    pid = spawn_detached(t.info)
-    info = revived(t.info, pid, time.time())
-    t.run.update_process(info)
-    _wait_token(name, pid, t.table, timeout, Path(info.log))
+    with _bus(f"revive-{name}", t.table) as bus:
+        seen: set[str] = set()
+        bus.watch_liveliness(lambda node, up: seen.add(node) if up else seen.discard(node))
+        pid = spawn_detached(t.info)
+        info = revived(t.info, pid, time.time())
+        t.run.update_process(info)
+        if t.info.role == "agent":
+            _publish_faults(bus, revive_faults(name))
+        _wait_token(bus, seen, name, pid, timeout, Path(info.log))
     return info
 
 
-def _wait_token(name: str, pid: int, table: RunTable, timeout: float, log: Path) -> None:
-    """Wait (bounded) for `name`'s liveliness token, watching that the process stays alive."""
+def _bus(node: str, table: RunTable) -> "ZenohBus":
     from protocol.bus import BusError
     from protocol.zenoh_bus import ZenohBus
 
-    seen: set[str] = set()
     try:
-        bus = ZenohBus(f"revive-{name}", table.mission, table.router, connect_timeout_ms=3000)
+        return ZenohBus(node, table.mission, table.router, connect_timeout_ms=3000)
     except BusError as exc:
-        raise UsageError(f"started {name} (pid {pid}) but cannot watch for it: {exc}") from None
-    with bus:
-        bus.watch_liveliness(lambda node, up: seen.add(node) if up else seen.discard(node))
-        deadline = time.monotonic() + timeout
-        while name not in seen or not alive(pid):
-            if not alive(pid):
-                raise UsageError(f"{name} (pid {pid}) exited before it came up; see {log}")
-            if time.monotonic() > deadline:
-                raise UsageError(f"{name} (pid {pid}) did not come up within {timeout:g} s; "
-                                 f"see {log}")
-            bus.poll(timeout=0.1)
+        raise UsageError(f"cannot reach the run's router: {exc}") from None
+
+
+def _world_state(bus: "ZenohBus", timeout: float = 1.0) -> WorldState | None:
+    """The next world/state (None if the world is silent for `timeout` s)."""
+    got: list[WorldState] = []
+    bus.subscribe(bus.keys.world_state(), lambda k, e: got.append(e.body), latest_only=True)
+    deadline = time.monotonic() + timeout
+    while not got and time.monotonic() < deadline:
+        bus.poll(timeout=0.05)
+    return got[-1] if got else None
+
+
+def _publish_faults(bus: "ZenohBus", faults: list[Fault]) -> None:
+    # A fresh session must learn the world's subscription before its first put reaches it.
+    if faults and bus.wait_subscribers(bus.keys.fault(bus.node), "fault", timeout=2.0):
+        for fault in faults:
+            bus.publish(fault)
+
+
+def _wait_token(bus: "ZenohBus", seen: set[str], name: str, pid: int, timeout: float, log: Path) -> None:
+    """Wait (bounded) for `name`'s liveliness token, watching that the process stays alive."""
+    deadline = time.monotonic() + timeout
+    while name not in seen:
+        if not alive(pid):
+            raise UsageError(f"{name} (pid {pid}) exited before it came up; see {log}")
+        if time.monotonic() > deadline:
+            raise UsageError(f"{name} (pid {pid}) did not come up within {timeout:g} s; "
+                             f"see {log}")
+        bus.poll(timeout=0.1)

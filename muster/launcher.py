@@ -25,13 +25,14 @@ from pathlib import Path
 
 from missions.dump import dumps_mission
 from missions.model import Mission
-from monitor.events import read_events
+from monitor.events import append_event, event, read_events
 from protocol.bus import BusError
 from protocol.zenoh_bus import ZenohBus
 
 from .children import (Child, NotReady, free_endpoint, muster_argv, signal_group, spawn,
                        stop_groups)
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, UsageError
+from .crash import crash_faults
 from .inputs import load_any, parse_kills
 from .progress import make_progress
 from .run_summary import KillRecord, run_summary
@@ -180,7 +181,8 @@ class Launcher:
         if not self.req.dev_skip_monitor:
             self._spawn(MONITOR_NODE, "monitor", muster_argv(
                 "monitor", "--mission", mission_file, "--connect", endpoint,
-                "--run-dir", str(self.rd.path)))
+                "--run-dir", str(self.rd.path), "--strategy", self.req.strategy,
+                "--seed", str(self.req.seed)))
             self._wait_tokens([MONITOR_NODE])
         for r in self.mission.robots:
             self._spawn(r.id, "agent", muster_argv(
@@ -295,7 +297,14 @@ class Launcher:
             k.wall = time.time()
             if info is not None:
                 signal_group(info.pgid, signal.SIGKILL)
+            for fault in crash_faults(k.robot, w.world_state):  # its body stops too
+                self.bus.publish(fault, sim_time=now)
             w.observer.killed(now, k.robot)
+            if self.progress is not None:
+                self.progress.killed(k.robot)
+            # The fault goes into the monitor's log (it cannot know a death was injected).
+            append_event(self.rd.events, event(now, "robot_killed", robot=k.robot,
+                                               wall=round(k.wall, 6)))
             child = self.children.get(k.robot)
             if child is not None:
                 child.popen.poll()

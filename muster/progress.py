@@ -53,31 +53,28 @@ class ProgressLines:
     def note(self, line: str) -> None:
         self.out(f"[up] {line}")
 
+    def killed(self, robot: str) -> None:
+        pass
+
     def stop(self) -> None:
         pass
 
 
 class LiveView:
-    """The monitor's live view in a rich Live display, fed by the launcher's own bus."""
+    """The monitor's live view (monitor.view.render over a monitor.state.MissionState) in a
+    rich Live display, the reducer fed by the launcher's own bus."""
 
-    def __init__(self, watch: RunWatch, mission: Mission, view: Any, state: Any) -> None:
+    def __init__(self, watch: RunWatch, state: Any, render: Callable[[Any], Any]) -> None:
         from rich.console import Console
         from rich.live import Live
 
-        self.watch, self.view = watch, view
-        self.reducer = state
+        self.watch, self.state, self.render = watch, state, render
         self.console = Console()
-        self.live = Live(console=self.console, refresh_per_second=4, transient=False)
-        self.notes: list[str] = []
+        self.live = Live(console=self.console, refresh_per_second=4, transient=False,
+                         auto_refresh=False)
         self._next = 0.0
-        watch.on_message.append(self._message)
-        watch.on_liveness.append(self._liveness)
-
-    def _message(self, t: float, key: str, env: Any) -> None:
-        self.reducer.on_message(t, key, env)
-
-    def _liveness(self, t: float, node: str, up: bool) -> None:
-        self.reducer.on_liveliness(t, node, up)
+        watch.on_message.append(lambda t, key, env: state.on_message(env, time.time()))
+        watch.on_liveness.append(lambda t, node, up: state.on_liveliness(node, up, time.time()))
 
     def start(self) -> None:
         self.live.start()
@@ -85,33 +82,29 @@ class LiveView:
     def update(self) -> None:
         self.watch.news.clear()
         wall = time.monotonic()
-        if wall >= self._next:
+        if wall >= self._next:  # 4 frames a second is plenty, and cheap
             self._next = wall + 0.25
-            self.live.update(self.view(self.reducer), refresh=True)
+            self.state.tick(time.time())
+            self.live.update(self.render(self.state), refresh=True)
 
     def note(self, line: str) -> None:
-        self.console.print(f"[up] {line}")
+        self.live.console.print(f"[up] {line}")
+
+    def killed(self, robot: str) -> None:
+        self.state.killed(robot, time.time())
 
     def stop(self) -> None:
+        self.live.update(self.render(self.state), refresh=True)
         self.live.stop()
 
 
-def make_progress(watch: RunWatch, mission: Mission, headless: bool):
+def make_progress(watch: RunWatch, mission: Mission, headless: bool) -> "ProgressLines | LiveView":
     """The live view on a terminal (unless headless), else progress lines."""
     if not headless and sys.stdout.isatty():
-        live = _live_view(watch, mission)
-        if live is not None:
-            return live
+        try:
+            from monitor.state import MissionState
+            from monitor.view import render
+        except ImportError:  # a tree without the live view: lines will do
+            return ProgressLines(watch)
+        return LiveView(watch, MissionState(mission), render)
     return ProgressLines(watch)
-
-
-def _live_view(watch: RunWatch, mission: Mission) -> LiveView | None:
-    try:
-        from monitor import state, view  # provided by the monitor's live view
-    except ImportError:
-        return None
-    reducer_cls = getattr(state, "MonitorState", None) or getattr(state, "State", None)
-    render = getattr(view, "render", None)
-    if reducer_cls is None or render is None:
-        return None
-    return LiveView(watch, mission, render, reducer_cls(mission))
