@@ -106,7 +106,7 @@ def recoveries(events: list[Event]) -> list[Recovery]:
         dead = next((e for e in events if e["kind"] == "robot_dead" and e["robot"] == robot
                      and e["t"] >= after), None)
         origin = killed or dead
-        held = _held_tasks(events, robot, dead["t"] if dead else origin["t"])
+        held = _held_tasks(events, robot, dead)
         again = [e for e in events if e["kind"] == "reassigned" and e["task"] in held
                  and e["t"] >= origin["t"]]
         walls = all("wall" in x for x in (origin, dead, *again[:1]) if x is not None)
@@ -119,12 +119,13 @@ def recoveries(events: list[Event]) -> list[Recovery]:
     return out
 
 
-def _held_tasks(events: list[Event], robot: str, until: float) -> set[str]:
-    """Unachieved tasks whose live coalition had `robot` when it died (award membership)."""
+def _held_tasks(events: list[Event], robot: str, until: Event | None) -> set[str]:
+    """Unachieved tasks whose coalition had `robot` (award membership) when it died: the log's
+    records before its death record (`until`; all of them when it has none)."""
     held: dict[str, str] = {}  # auction id -> task
     done: set[str] = set()
     for e in events:
-        if e["t"] > until and e["kind"] != "robot_dead":
+        if e is until:
             break
         k = e["kind"]
         if k == "award" and robot in e["members"]:
@@ -133,8 +134,6 @@ def _held_tasks(events: list[Event], robot: str, until: float) -> set[str]:
             held.pop(e["auction_id"], None)
         elif k == "task_achieved":
             done.add(e["task"])
-        elif k == "robot_dead" and e["robot"] == robot:
-            break
     return {t for t in held.values() if t not in done}
 
 

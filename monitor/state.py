@@ -39,6 +39,7 @@ TASK_STATE_DOC = {
 }
 LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
 MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
+BUCKET = 0.25  # wall s per message-rate bucket
 
 
 @dataclass
@@ -109,6 +110,7 @@ class MissionState:
         self.nodes: set[str] = set()  # other live nodes (world, monitor, launcher...)
         self.feed: deque[FeedItem] = deque(maxlen=feed_size)
         self.rejected: dict[str, int] = {}
+        self.recovered = 0  # records reconstructed from snapshots
         self.rate_window = rate_window
         self.sim_time = 0.0
         self.wall = 0.0
@@ -185,14 +187,19 @@ class MissionState:
         achievement). With `restart` (a monitor taking over a log), coalitions the log shows
         live that no agent confirms are closed. Returns the number of records recovered."""
         self._advance(wall)
-        before = len(self.feed_records)
-        order = sorted(snapshots, key=lambda s: (s.role != "world", s.node))
-        confirmed: set[str] = set()
-        for snap in order:
-            confirmed |= self.on_snapshot(snap, wall)
-        if restart and any(s.role == "agent" for s in snapshots):
+        before = self.recovered
+        worlds = [s for s in snapshots if s.role == "world"]
+        others = sorted((s for s in snapshots if s.role != "world"), key=lambda s: s.node)
+        for snap in worlds:  # achievements first: they close their coalitions
+            self.on_snapshot(snap, wall)
+        if restart and any(s.role == "agent" for s in others):
+            # Then close what nobody confirms, so a replacement coalition can be recovered.
+            confirmed = {tb.auction_id for s in others for tb in s.tasks
+                         if tb.state in LIVE_BELIEFS and tb.auction_id}
             self.observer.close_unconfirmed(self.sim_time, confirmed)
-        return len(self.feed_records) - before
+        for snap in others:
+            self.on_snapshot(snap, wall)
+        return self.recovered - before
 
     def on_snapshot(self, snap: Snapshot, wall: float) -> set[str]:
         """One snapshot; returns the auction ids of the live coalitions it shows."""
@@ -233,10 +240,6 @@ class MissionState:
         self._advance(wall)
 
     # ================================================================== queries
-    @property
-    def feed_records(self) -> list[FeedItem]:
-        return list(self.feed)
-
     def task_state(self, task_id: str) -> str:
         ti = self.tasks[task_id]
         if task_id in self.observer.achieved or ti.world == "achieved":
@@ -261,8 +264,10 @@ class MissionState:
 
     @property
     def coalitions(self) -> list[Coalition]:
-        """Live coalitions, forming and working, oldest first."""
-        return sorted(self.observer.live(), key=lambda c: (c.since, c.auction_id))
+        """Live coalitions, forming and working, oldest first (a late award for an achieved
+        task makes a coalition in the log, which the view does not show)."""
+        return sorted((c for c in self.observer.live() if c.task not in self.observer.achieved),
+                      key=lambda c: (c.since, c.auction_id))
 
     @property
     def speed(self) -> float | None:
@@ -282,10 +287,10 @@ class MissionState:
         if self.wall0 is None:
             return {}
         span = max(1.0, min(self.rate_window, self.wall - self.wall0))
-        lo = int(self.wall - self.rate_window)
+        lo = int((self.wall - self.rate_window) / BUCKET)
         total: Counter[str] = Counter()
-        for sec, counts in self._buckets:
-            if sec > lo:
+        for slot, counts in self._buckets:
+            if slot > lo:
                 total.update(counts)
         return {k: v / span for k, v in sorted(total.items())}
 
@@ -343,14 +348,14 @@ class MissionState:
         if w is not None:
             ahead = min(max(self.wall - w.wall, 0.0), MAX_EXTRAPOLATION) * w.speed
             self.sim_time = max(self.sim_time, w.time + ahead)
-        sec = int(self.wall)
-        while self._buckets and self._buckets[0][0] <= sec - self.rate_window - 1:
+        lo = int((self.wall - self.rate_window) / BUCKET)
+        while self._buckets and self._buckets[0][0] <= lo:
             self._buckets.popleft()
 
     def _count(self, type_name: str, wall: float) -> None:
-        sec = int(wall)
-        if not self._buckets or self._buckets[-1][0] < sec:
-            self._buckets.append((sec, Counter()))
+        slot = int(wall / BUCKET)
+        if not self._buckets or self._buckets[-1][0] < slot:
+            self._buckets.append((slot, Counter()))
         self._buckets[-1][1][type_name] += 1
 
     def _status(self, st: Status, wall: float) -> None:
@@ -428,6 +433,8 @@ class MissionState:
 
     def _on_record(self, rec: Event) -> None:
         kind = rec["kind"]
+        if rec.get("recovered"):
+            self.recovered += 1
         if kind in ("award", "task_started"):
             ti = self.tasks.get(rec["task"])
             if ti is not None:

@@ -1,0 +1,233 @@
+"""The reducer (monitor.state.MissionState) on message sequences, snapshots and event logs."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from missions.psplib import parse_sm, to_mission
+from monitor.events import EventLog
+from monitor.invariants import check
+from monitor.state import TASK_STATES, MissionState
+from monitor.view import render
+from muster.sim.engine import SimOptions, Simulation
+from agent.strategy import CoreConfig
+from protocol.codec import decode, encode, make_envelope
+from protocol.messages import (Auction, Intent, Member, Role, Snapshot, Status, TaskBelief,
+                               WorldState, RobotState)
+from tests.monitor.statekit import ROOT, Wire, award, join, leave, smoke, task_event
+
+W0 = 1000.0
+
+
+def fresh(log: EventLog | None = None) -> tuple[MissionState, Wire]:
+    state = MissionState(smoke(), log=log or EventLog())
+    for i, node in enumerate(("r1", "r2", "r3", "world")):
+        state.on_liveliness(node, True, W0 + i * 0.01)
+    return state, Wire()
+
+
+def states(state: MissionState) -> dict[str, str]:
+    return {t: state.task_state(t) for t in state.tasks}
+
+
+def test_task_states_follow_the_dag_and_the_coalitions():
+    s, w = fresh()
+    assert states(s) == {"push-box": "active", "carry-can": "active", "look": "waiting",
+                         "meet": "waiting"}
+    assert s.waits_on("meet") == ("carry-can", "look")
+    s.on_message(w.env("r2", Intent(task="carry-can", cost=3.0), 0.1), W0 + 0.1)
+    s.on_message(w.env("r3", Auction(task="push-box", auction_id="p1", cost=2.0, deadline=1.0,
+                                     roles=(Role(caps=("push",), count=1),)), 0.1), W0 + 0.1)
+    assert s.task_state("push-box") == "auctioned" and s.task_state("carry-can") == "auctioned"
+    s.on_message(w.env("r3", award("push-box", "p1", "r3"), 0.5), W0 + 0.5)
+    s.on_message(w.env("r3", join("push-box", "p1", ready=True), 0.6), W0 + 0.6)
+    assert s.task_state("push-box") == "forming"
+    assert s.coalitions[0].ready == {"r3"} and s.coalitions[0].roles == {"r3": 0}
+    s.on_message(w.env("world", task_event("push-box", "started", "r3"), 1.0), W0 + 1.0)
+    assert s.task_state("push-box") == "executing" and s.tasks["push-box"].start == 1.0
+    s.on_message(w.env("world", task_event("push-box", "achieved", "r3", progress=1.0), 4.0),
+                 W0 + 4.0)
+    assert states(s) == {"push-box": "achieved", "carry-can": "auctioned", "look": "active",
+                         "meet": "waiting"}
+    assert s.waits_on("meet") == ("carry-can", "look") and s.achieved == 1
+    assert s.tasks["push-box"].end == 4.0 and s.coalitions == []
+    assert [f.flag for f in s.feed if f.kind == "task_achieved"] == ["achieved"]
+
+
+def test_a_death_frees_the_task_and_its_reassignment_is_flagged():
+    s, w = fresh()
+    s.on_message(w.env("r1", award("meet", "m1", "r1", "r2"), 1.0), W0 + 1)
+    s.on_liveliness("r2", False, W0 + 2)
+    assert s.robots["r2"].alive is False
+    assert s.coalitions_of("meet")[0].members == {"r1"}
+    assert s.feed[-1].flag == "death" and "r2" in s.feed[-1].text
+    s.on_message(w.env("r1", award("meet", "m1.b", "r1", "r3"), 3.0), W0 + 3)
+    assert s.observer.reallocations == 1
+    assert s.coalitions_of("meet")[0].members == {"r1", "r3"}  # the leader's coalition, grown
+    assert s.feed[-1].flag == "realloc" and "r1, r3" in s.feed[-1].text
+    s.on_message(w.env("r1", leave("meet", "m1", "disband"), 4.0), W0 + 4)
+    assert s.coalitions_of("meet") == [] and s.task_state("meet") == "waiting"
+    assert s.observer.freed == {"meet": 4.0}  # freed again: a new award counts as reassignment
+
+
+def test_robots_follow_status_and_world_state():
+    s, w = fresh()
+    s.on_message(w.env("r2", Status(robot="r2", x=1.0, y=2.0, theta=0.0, battery=500.0,
+                                    state="travelling", task="carry-can", role=0,
+                                    strategy="dptss"), 0.5), W0 + 0.5)
+    r2 = s.robots["r2"]
+    assert (r2.x, r2.y, r2.battery, r2.state, r2.task, r2.role) == \
+        (1.0, 2.0, 500.0, "travelling", "carry-can", 0)
+    assert r2.capabilities == ("grip", "push") and r2.last_heard == W0 + 0.5
+    s.on_message(w.env("world", WorldState(time=2.0, speed=10.0, robots=(
+        RobotState(id="r2", x=3.0, y=4.0, theta=1.0, battery=450.0, stopped=True),)), 2.0),
+        W0 + 1.0)
+    assert (r2.x, r2.y, r2.battery, r2.stopped) == (3.0, 4.0, 450.0, True)
+    s.tick(W0 + 1.5)  # the sim clock runs on at the world's speed, for a bounded while
+    assert s.sim_time == 7.0 and s.speed == 10.0
+    s.tick(W0 + 100.0)
+    assert s.sim_time == 2.0 + 2.0 * 10.0
+
+
+def test_message_rates_over_a_sliding_window():
+    s, w = fresh()
+    for i in range(50):  # 10 per second for 5 s
+        s.on_message(w.env("r1", Status(robot="r1", x=0.0, y=0.0, theta=0.0, battery=1.0,
+                                        state="idle"), i * 0.1), W0 + 0.1 + i * 0.1)
+    assert abs(s.rates()["status"] - 10.0) < 1.5
+    s.tick(W0 + 30.0)
+    assert s.rates() == {} and s.messages["status"] == 50
+
+
+def test_rebuild_from_agent_and_world_snapshots():
+    s = MissionState(smoke(), log=EventLog())
+    world = Snapshot(node="world", role="world", time=6.0, tasks=(
+        TaskBelief(task="push-box", state="achieved", start=1.0, end=4.0),
+        TaskBelief(task="look", state="started", start=5.0)))
+    agent = Snapshot(node="r3", role="agent", time=6.0, alive=("r3", "world"),
+                     status=(Status(robot="r3", x=5.0, y=8.0, theta=0.0, battery=300.0,
+                                    state="executing", task="look", role=0),),
+                     tasks=(TaskBelief(task="look", state="executing", auction_id="look.r3.2",
+                                       coalition=(Member(robot="r3", role=0, cost=1.0),),
+                                       start=5.0),))
+    n = s.rebuild([agent, world], W0)
+    assert states(s) == {"push-box": "achieved", "carry-can": "active", "look": "executing",
+                         "meet": "waiting"}
+    assert n == 3 and s.sim_time == 6.0
+    recovered = [e["kind"] for e in s.log.events if e.get("recovered")]
+    assert recovered == ["task_achieved", "award", "task_started"]
+    assert s.coalitions[0].leader == "r3" and s.robots["r3"].task == "look"
+    assert s.robots["r3"].alive is True  # believed, until liveliness says otherwise
+    assert s.tasks["look"].start == 5.0 and s.tasks["push-box"].end == 4.0
+    s.rebuild([agent, world], W0 + 1)  # asking twice recovers nothing twice
+    assert len([e for e in s.log.events if e.get("recovered")]) == 3
+
+
+def _j301_with_kills() -> tuple[Simulation, list[dict]]:
+    m = to_mission(parse_sm(ROOT.parent / "shared/bench/psplib/j30/j301_1.sm"))
+    sim = Simulation(m, SimOptions(kills=(("r1", 5.0), ("r20", 12.0)),
+                                   config=CoreConfig(status_period=0)))
+    r = sim.run()
+    return sim, r.events
+
+
+def test_resuming_a_log_rebuilds_the_observer_and_relogs_nothing():
+    sim, events = _j301_with_kills()
+    live = sim.observer
+    s = MissionState(sim.m, log=EventLog())
+    s.resume(events)
+    o = s.observer
+    assert o.achieved == live.achieved and o.reallocations == live.reallocations >= 1
+    assert o.alive == live.alive and o.dead == live.dead == {"r1", "r20"}
+    assert o.messages == live.messages and o.freed == live.freed
+    assert {a: (c.members, c.executing, c.closed) for a, c in o.coalitions.items()} == \
+        {a: (c.members, c.executing, c.closed) for a, c in live.coalitions.items()}
+    done = tuple(TaskBelief(task=t, state="achieved", end=at) for t, at in live.achieved.items())
+    s.rebuild([Snapshot(node="world", role="world", time=99.0, tasks=done)], W0, restart=True)
+    assert s.log.events == [] and s.achieved == len(sim.m.tasks)
+    assert len(s.feed) == s.feed.maxlen  # the feed shows the log's tail
+
+
+def test_restart_closes_coalitions_that_no_agent_confirms():
+    m = smoke()
+    old = EventLog()
+    old.add(0, "run_start", mission="smoke", strategy="dptss", robots=["r1", "r2", "r3"], seed=0)
+    old.add(1, "award", task="carry-can", auction_id="c1", auctioneer="r1", members=["r1"])
+    old.add(2, "task_started", task="carry-can", auction_id="c1", robots=["r1"])
+    s = MissionState(m, log=EventLog())
+    s.resume(old.events)
+    snap = Snapshot(node="r2", role="agent", time=8.0, tasks=(TaskBelief(
+        task="carry-can", state="executing", auction_id="carry-can.r2.4", start=7.0,
+        coalition=(Member(robot="r2", role=0, cost=1.0),)),))
+    s.rebuild([snap], W0, restart=True)
+    assert [(e["kind"], e["auction_id"]) for e in s.log.events] == [
+        ("task_interrupted", "c1"), ("award", "carry-can.r2.4"),
+        ("task_started", "carry-can.r2.4")]
+    assert check(old.events + s.log.events, None) == []
+    assert [c.auction_id for c in s.coalitions] == ["carry-can.r2.4"]
+
+
+def test_the_served_snapshot_is_a_valid_protocol_message():
+    s, w = fresh()
+    s.on_message(w.env("r1", award("meet", "m1", "r1", "r2"), 1.0), W0 + 1)
+    s.on_message(w.env("r1", Status(robot="r1", x=1.0, y=1.0, theta=0.0, battery=9.0,
+                                    state="forming", task="meet"), 1.0), W0 + 1)
+    snap = s.to_snapshot()
+    env = make_envelope("monitor", 1, snap, s.sim_time, W0)
+    assert decode(encode(env)).body == snap
+    by_task = {tb.task: tb for tb in snap.tasks}
+    assert by_task["meet"].state == "forming" and by_task["meet"].auction_id == "m1"
+    assert [m.robot for m in by_task["meet"].coalition] == ["r1", "r2"]
+    assert set(snap.alive) == {"r1", "r2", "r3", "world"} and snap.status[0].robot == "r1"
+
+
+TASKS = ("push-box", "carry-can", "look", "meet")
+ROBOTS = ("r1", "r2", "r3")
+step = st.one_of(
+    st.tuples(st.just("award"), st.sampled_from(TASKS), st.sampled_from(ROBOTS),
+              st.integers(0, 3), st.lists(st.sampled_from(ROBOTS), min_size=1, max_size=3)),
+    st.tuples(st.just("join"), st.sampled_from(TASKS), st.sampled_from(ROBOTS),
+              st.integers(0, 3), st.booleans()),
+    st.tuples(st.just("leave"), st.sampled_from(TASKS), st.sampled_from(ROBOTS),
+              st.integers(0, 3), st.sampled_from(("disband", "yield", "done"))),
+    st.tuples(st.just("world"), st.sampled_from(TASKS),
+              st.sampled_from(("started", "progress", "achieved", "interrupted", "blocked")),
+              st.lists(st.sampled_from(ROBOTS), max_size=2)),
+    st.tuples(st.just("live"), st.sampled_from(ROBOTS), st.booleans()),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(step, max_size=40))
+def test_any_message_sequence_keeps_the_picture_consistent(steps):
+    s, w = fresh()
+    done = 0
+    for i, stp in enumerate(steps):
+        t, wall = float(i), W0 + i
+        kind = stp[0]
+        if kind == "award":
+            _, task, robot, n, members = stp
+            s.on_message(w.env(robot, award(task, f"{task}.{robot}.{n}",
+                                            *dict.fromkeys(members)), t), wall)
+        elif kind == "join":
+            _, task, robot, n, ready = stp
+            s.on_message(w.env(robot, join(task, f"{task}.{robot}.{n}", ready=ready), t), wall)
+        elif kind == "leave":
+            _, task, robot, n, reason = stp
+            s.on_message(w.env(robot, leave(task, f"{task}.{robot}.{n}", reason), t), wall)
+        elif kind == "world":
+            _, task, state, robots = stp
+            s.on_message(w.env("world", task_event(task, state, *dict.fromkeys(robots)), t),
+                         wall)
+        else:
+            _, robot, alive = stp
+            s.on_liveliness(robot, alive, wall)
+        assert all(s.task_state(t) in TASK_STATES for t in s.tasks)
+        assert s.achieved >= done  # an achievement is never lost
+        done = s.achieved
+        for c in s.coalitions:
+            assert not c.closed and c.task not in s.observer.achieved
+    snap = s.to_snapshot()
+    assert decode(encode(make_envelope("monitor", 1, snap, s.sim_time, W0))).body == snap
+    render(s)
