@@ -89,6 +89,7 @@ class MonitorRuntime:
         self.recovered = state.rebuild(fetch_snapshots(self.bus), self.clock(),
                                        restart=self.restarted)
         state.reconcile_alive(self.bus.alive_nodes(), self.clock())
+        self.bus.poll(timeout=0.0)  # the liveliness history and whatever came meanwhile
         self._snapshot = state.to_snapshot(self.bus.node)
         keys = self.bus.keys
         self._subs.append(self.bus.declare_queryable(keys.snapshot(self.bus.node),

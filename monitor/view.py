@@ -29,8 +29,8 @@ FLAG_STYLE = {"death": "bold red", "realloc": "bold magenta", "achieved": "green
 def render(state: MissionState) -> RenderableType:
     """The whole view: header with progress, tasks, robots, coalitions, message rates, feed."""
     grid = Table.grid(expand=True, padding=(0, 1))
-    grid.add_column(ratio=1)
-    grid.add_column(ratio=1)
+    grid.add_column(ratio=6)
+    grid.add_column(ratio=5)
     grid.add_row(tasks_table(state), robots_table(state))
     grid.add_row(Group(coalitions_table(state), rates_table(state)), feed_table(state))
     return Group(header(state), grid)
@@ -40,20 +40,15 @@ def header(state: MissionState) -> RenderableType:
     total, done = len(state.tasks), state.achieved
     alive = sum(1 for r in state.robots.values() if r.alive)
     speed = f" (x{state.speed:g})" if state.speed is not None else ""
-    line = Table.grid(expand=True, padding=(0, 2))
-    line.add_column(no_wrap=True)
-    line.add_column(no_wrap=True)
-    line.add_column(no_wrap=True, justify="right", ratio=1)
     rejected = sum(state.rejected.values())
     stats = Text.assemble(
         (f"{done}/{total} tasks", "bold green" if done == total else "bold"),
         f"   robots {alive}/{len(state.robots)} alive   messages {sum(state.messages.values())}",
         (f" ({rejected} rejected)" if rejected else "", "yellow"),
         f"   reallocations {state.observer.reallocations}")
-    line.add_row(Text.assemble((f"muster · {state.mission.id}", "bold"),
-                               f"   t = {state.sim_time:7.1f} s{speed}"),
-                 progress_bar(done, total),
-                 stats)
+    title = Text.assemble((f"muster · {state.mission.id}", "bold"),
+                          f"   t = {state.sim_time:7.1f} s{speed}   ", progress_bar(done, total))
+    line = Group(title, stats)
     return Panel(line, padding=(0, 1))
 
 
@@ -69,7 +64,8 @@ def tasks_table(state: MissionState) -> Table:
     t = Table(title="tasks (DAG frontier: active)", title_justify="left", expand=True,
               show_edge=False, pad_edge=False)
     for col, kw in (("state", {"no_wrap": True}), ("task", {"no_wrap": True}),
-                    ("type", {}), ("who / waits on", {"ratio": 1}), ("progress", {})):
+                    ("type", {}), ("who / waits on", {"ratio": 1, "min_width": 14}),
+                    ("progress", {})):
         t.add_column(col, **kw)
     by_state: dict[str, list[str]] = {s: [] for s in TASK_STATES}
     for tid in state.tasks:
@@ -126,7 +122,8 @@ def robots_table(state: MissionState) -> Table:
     t = Table(title="robots", title_justify="left", expand=True, show_edge=False,
               pad_edge=False)
     for col in ("robot", "capabilities", "alive", "state", "task (role)", "battery", "heard"):
-        t.add_column(col, no_wrap=col != "capabilities")
+        t.add_column(col, no_wrap=col != "capabilities",
+                     min_width=10 if col == "capabilities" else None)
     for i, r in enumerate(state.robots.values()):
         if i >= MAX_ROBOT_ROWS:
             t.add_row(Text(f"+{len(state.robots) - i} more", "dim"), "", "", "", "", "", "")
@@ -136,7 +133,7 @@ def robots_table(state: MissionState) -> Table:
         task = f"{r.task} ({r.role})" if r.task and r.role >= 0 else r.task or "-"
         pct = 100.0 * r.battery / r.capacity if r.capacity > 0 else 0.0
         heard = f"{state.wall - r.last_heard:.1f}s" if r.last_heard is not None else "-"
-        t.add_row(r.id, ",".join(r.capabilities), alive,
+        t.add_row(r.id, " ".join(r.capabilities), alive,
                   Text(r.state or "-", "red" if r.stopped else ""), task,
                   Text(f"{pct:3.0f}%", "red" if pct < 20 else ""), heard)
     return t

@@ -123,7 +123,6 @@ def test_monitor_logs_restarts_and_serves_status_and_watch(procs, router, tmp_pa
     events = read_events(log)
     assert events[0]["kind"] == "run_start" and events[0]["robots"] == ["r1", "r2", "r3"]
     assert all(isinstance(e.get("wall"), float) for e in events)
-    assert kinds(events, "robot_alive", robot="r1")
     assert kinds(events, "task_achieved", task="push-box", recovered=True)[0]["t"] == 5.0
     assert kinds(events, "task_started", task="carry-can", recovered=True)
     assert (run / "mission.toml").exists()
@@ -137,6 +136,7 @@ def test_monitor_logs_restarts_and_serves_status_and_watch(procs, router, tmp_pa
     world.publish("task_event", {"task": "look", "state": "achieved", "progress": 1.0,
                                  "robots": ["r1"]}, 9.0)
     events = wait_log(log, lambda ev: kinds(ev, "task_achieved", task="look"))
+    assert len(kinds(events, "robot_alive", robot="r1")) == 1
     assert kinds(events, "award", task="look", auction_id="look.r1.2", members=["r1"])
     assert kinds(events, "task_started", task="look", auction_id="look.r1.2")
     served = served_states(r1, lambda st: st.get("look") == "achieved")

@@ -62,7 +62,7 @@ def test_the_view_shows_every_part_of_the_picture():
     assert "(2/2)" in line("forming", "meet", "r1✓, r3")
     line("active", "carry-can", "needs 1")
     line("achieved", "push-box", "done @ 9.0s")
-    assert "dead" in line("r2 ", "grip,push")
+    assert "dead" in line("r2 ", "grip push")
     assert "15%" in line("r1 ", "forming", "meet (0)")
     line("meet", "forming", "r1", "r1✓, r3")  # the coalitions table
     line("look", "working", "r3")
