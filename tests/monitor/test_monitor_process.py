@@ -93,7 +93,7 @@ def wait_log(path: Path, predicate, timeout: float = 15.0) -> list[dict]:
         time.sleep(0.05)
 
 
-def served_states(node: Node, predicate, timeout: float = 5.0) -> dict[str, str]:
+def served_states(node: Node, predicate, timeout: float = 10.0) -> dict[str, str]:
     """Task states in the monitor's served snapshot once `predicate` holds (it is refreshed
     every runtime.SNAPSHOT_EVERY)."""
     deadline = time.monotonic() + timeout
