@@ -61,7 +61,10 @@ class Beliefs:
         self.peers: dict[str, PeerView] = {
             r.id: PeerView(r.id, (r.pose[0], r.pose[1])) for r in mission.robots}
         self.auctions: dict[str, dict[str, OpenAuction]] = {}  # task -> auction id -> auction
-        self.coalitions: dict[str, Coalition] = {}  # auction id -> coalition
+        # where each box and item is now (the world moves them; the mission says where from)
+        self.objects: dict[str, Point] = {o.id: o.pos for o in (*mission.boxes, *mission.items)}
+        self.coalitions: dict[str, Coalition] = {}  # auction id -> coalition (live ones)
+        self.ended: set[str] = set()  # ids of coalitions that are done or disbanded
         self.version = 0  # bumped on every change that can alter a decision
         self.world_time = 0.0  # latest world time stamp seen (task events)
         self.alive_version = 0  # bumped when a robot joins or is lost
@@ -145,6 +148,9 @@ class Beliefs:
         if self._index_version == self.version:
             return
         self._index_version = self.version
+        for a, c in self.coalitions.items():
+            if not c.live:
+                self.ended.add(a)
         self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
         live: dict[str, Coalition] = {}
         members: dict[str, list[Coalition]] = {}
@@ -154,6 +160,9 @@ class Beliefs:
                 members.setdefault(r, []).append(c)
         self._live, self._members = live, members
         self._busy = None
+
+    def known_coalition(self, auction_id: str) -> bool:
+        return auction_id in self.coalitions or auction_id in self.ended
 
     def coalitions_for(self, task_id: str) -> list[Coalition]:
         return [c for c in self.coalitions.values() if c.task == task_id and c.live]

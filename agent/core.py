@@ -23,7 +23,7 @@ from .coalition import Coalition, robot_sort_key
 from .costs import task_cost
 from .dptss import Dptss
 from .events import (Action, BodyUpdate, Event, Listen, PeerJoined, PeerLost, PeerMessage,
-                     Publish, Start, Tick, WakeUp, WorldTask)
+                     Publish, Start, Tick, WakeUp, WorldObjects, WorldTask)
 from .execution import Body as BodyState
 from .execution import Controller
 from .greedy import Greedy
@@ -105,6 +105,10 @@ class DecisionCore:
                 self._on_body(ev)
             case WorldTask():
                 self._on_world(ev.event, ev.at if ev.at >= 0 else ev.now)
+            case WorldObjects():
+                for o in ev.objects:
+                    if o.id in self.b.objects:
+                        self.b.objects[o.id] = (o.x, o.y)
             case PeerMessage():
                 if ev.sender != self.me:
                     self._on_message(ev.sender, ev.body)
@@ -136,7 +140,7 @@ class DecisionCore:
             if ctl is None or c.auction_id in self.queued:
                 continue
             was_ready = ctl.ready
-            for cmd in ctl.on_body(bd):
+            for cmd in ctl.on_body(bd, self.now):
                 self._emit(cmd)
             if ctl.ready and not was_ready:
                 self._announce_ready(c)
@@ -147,6 +151,10 @@ class DecisionCore:
         ts = self.b.tasks[ev.task]
         self.b.world_time = max(self.b.world_time, at)
         self._apply_world(ev, ts, at)
+        for aid, ctl in list(self.controllers.items()):
+            if ctl.task.id == ev.task and aid not in self.queued:
+                for cmd in ctl.on_world(ev, self.body, self.now):
+                    self._emit(cmd)
         if self._deferred:  # calls for bids that waited for this world news
             self._answer_deferred()
 
@@ -220,8 +228,8 @@ class DecisionCore:
                 if self.b.winning_auction(a.task) is None:  # it failed: do not retry at once
                     self._back_off(a.task)
             return
-        if self.b.achieved(a.task):
-            return
+        if self.b.achieved(a.task) or sender not in self.b.alive:
+            return  # (a dead auctioneer's last call, delivered late: nobody will award it)
         oa = self.b.add_auction(a, sender, self.now)
         self._bases[a.auction_id] = a.basis
         self.cls.touch(a.task)
@@ -292,6 +300,16 @@ class DecisionCore:
             c = self.b.live_coalition(task)
             if c is None or self.me not in c.members:
                 self._listen("join", task, False)
+
+    def _expire_auctions(self) -> None:
+        """Forget other robots' calls for bids that ended without an award we saw (their
+        auctioneer died, or the award was lost): they must not block the task for ever."""
+        limit = self.config.award_timeout
+        for task in list(self.b.auctions):
+            for aid, oa in list(self.b.auctions[task].items()):
+                if oa.auctioneer != self.me and self.now > oa.deadline + limit:
+                    self.b.drop_auction(task, aid)
+                    self.cls.touch(task)
 
     def _back_off(self, task: str) -> None:
         self.backoff[task] = (self.now + self.config.retry_backoff, self.b.version)
@@ -375,9 +393,13 @@ class DecisionCore:
             if c is None:
                 self._cancel_round()
                 return
-            old = [Member(robot=rb, role=role, cost=c.costs.get(rb, 0.0)) for rb, role in c.members.items()]
+            old = [Member(robot=rb, role=role, cost=c.costs.get(rb, 0.0))
+                   for rb, role in c.members.items()]
             chosen = sorted(old + chosen, key=lambda mb: robot_sort_key(mb.robot))
-        award = Award(task=r.task, auction_id=r.auction_id, members=tuple(chosen))
+            award = Award(task=r.task, auction_id=r.auction_id, members=tuple(chosen),
+                          coalition=c.auction_id)
+        else:
+            award = Award(task=r.task, auction_id=r.auction_id, members=tuple(chosen))
         self._emit(award)
         self._apply_award(self.me, award)
 
@@ -385,26 +407,32 @@ class DecisionCore:
     def _apply_award(self, sender: str, aw: Award) -> None:
         if aw.task not in self.b.tasks or self.b.achieved(aw.task):
             return
+        if not aw.coalition and self.b.known_coalition(aw.auction_id):
+            return  # a copy of an award we already applied
         self.b.drop_auction(aw.task, aw.auction_id)
         if self.pending and self.pending[1] == aw.auction_id:
             self.pending = None
         members = {m.robot: m.role for m in aw.members if m.robot in self.b.alive}
         costs = {m.robot: m.cost for m in aw.members}
-        existing = self.b.live_coalition(aw.task)
-        if existing is not None and sender in existing.members:  # recruits for a coalition
+        grown = self.b.coalitions.get(aw.coalition) if aw.coalition else None
+        if grown is not None and grown.live:  # a leader's recruits complete its coalition
             for rb, role in members.items():
-                if rb not in existing.members:
-                    existing.members[rb] = role
-                    existing.costs[rb] = costs.get(rb, 0.0)
-            if existing.state == "short" and existing.complete(self._required(aw.task)):
-                existing.move("assembling", self.now)
-            c = existing
+                if rb not in grown.members:
+                    grown.members[rb] = role
+                    grown.costs[rb] = costs.get(rb, 0.0)
+            grown.leader = sender
+            if grown.state == "short" and grown.complete(self._required(aw.task)):
+                grown.move("assembling", self.now)
+            c = grown
+        elif aw.coalition and self.b.known_coalition(aw.coalition):
+            return  # completes a coalition that is gone already
         else:
-            c = Coalition(aw.task, aw.auction_id, leader=sender, members=members, costs=costs,
+            cid = aw.coalition or aw.auction_id  # (recruits for one we never heard of: adopt it)
+            c = Coalition(aw.task, cid, leader=sender, members=members, costs=costs,
                           since=self.now, formed_at=self.now)
-            self.b.coalitions[aw.auction_id] = c
-            if existing is not None:
-                loser = c if coalition_order(c) > coalition_order(existing) else existing
+            self.b.coalitions[cid] = c
+            for other in [o for o in self.b.coalitions_for(aw.task) if o is not c]:
+                loser = c if coalition_order(c) > coalition_order(other) else other
                 self._disband(loser, reason="withdrawn", announce=self.me in loser.members)
                 if loser is c:
                     self.cls.touch(aw.task)
@@ -432,7 +460,12 @@ class DecisionCore:
                 self._remove_member(c, self.me)
                 return
         task = self.b.tasks[c.task].task
-        ctl = Controller(self.mission, self.me, task)
+        role = c.members[self.me]
+        partner = next((r for r, ro in sorted(c.members.items()) if r != self.me and ro != role),
+                       "")
+        meet = self.b.peers[partner].pos if partner in self.b.peers else None
+        ctl = Controller(self.mission, self.me, task, role=role, partner=partner, meet=meet,
+                         objects=self.b.objects)
         self.controllers[c.auction_id] = ctl
         c.joined.add(self.me)
         if c.auction_id not in self.queued:
@@ -453,10 +486,11 @@ class DecisionCore:
 
     def _on_join(self, sender: str, j: Join) -> None:
         c = self.b.coalitions.get(j.auction_id)
-        if c is None:  # overtook its award (another sender, another path): replay it later
+        if c is None and j.auction_id not in self.b.ended:
+            # overtook its award (another sender, another path): replay it once that arrives
             self._early.setdefault(j.auction_id, []).append((sender, j))
             return
-        if not c.live or sender not in c.members:
+        if c is None or not c.live or sender not in c.members:
             return
         c.joined.add(sender)
         if j.ready:
@@ -480,12 +514,12 @@ class DecisionCore:
         if c.state == "executing" and self.me in c.members:
             ctl = self.controllers.get(c.auction_id)
             if ctl is not None and ctl.phase == "ready" and c.auction_id not in self.queued:
-                for cmd in ctl.start(self.body):
+                for cmd in ctl.start(self.body, self.now):
                     self._emit(cmd)
 
     def _on_leave(self, sender: str, lv: Leave) -> None:
         c = self.b.coalitions.get(lv.auction_id)
-        if c is None and lv.auction_id:
+        if c is None and lv.auction_id and lv.auction_id not in self.b.ended:
             self._early.setdefault(lv.auction_id, []).append((sender, lv))
             return
         if c is None or not c.live:
@@ -503,6 +537,7 @@ class DecisionCore:
             self._drop_controller(c)
         if not c.members:
             c.move("disbanded", self.now)
+            self._release_if_abandoned(c.task)
         else:
             if c.leader not in c.members:
                 c.leader = min(c.members, key=robot_sort_key)
@@ -511,6 +546,13 @@ class DecisionCore:
         self.b.version += 1
         self.cls.touch(c.task)
 
+    def _release_if_abandoned(self, task_id: str) -> None:
+        """No coalition left for a task the world saw started: it is free to plan again."""
+        if self.b.live_coalition(task_id) is None:
+            ts = self.b.tasks[task_id]
+            ts.started_at, ts.world_robots = -1.0, ()
+            self.b.version += 1
+
     def _disband(self, c: Coalition, reason: str, announce: bool) -> None:
         if announce:
             self._emit(Leave(task=c.task, auction_id=c.auction_id, reason=reason))
@@ -518,9 +560,8 @@ class DecisionCore:
             self._drop_controller(c)
         c.move("disbanded", self.now)
         self.b.version += 1
-        if reason in ("disband", "timeout") and self.b.live_coalition(c.task) is None:
-            ts = self.b.tasks[c.task]  # given up: the task is free to be planned again
-            ts.started_at, ts.world_robots = -1.0, ()
+        if reason in ("disband", "timeout"):
+            self._release_if_abandoned(c.task)
         self.cls.touch(c.task)
 
     def _drop_controller(self, c: Coalition) -> None:
@@ -563,6 +604,10 @@ class DecisionCore:
     def _decide(self) -> None:
         self.decisions += 1
         now = self.now
+        for aid, ctl in list(self.controllers.items()):
+            if ctl.wake_at is not None and now >= ctl.wake_at and aid not in self.queued:
+                for cmd in ctl.on_tick(self.body, now):
+                    self._emit(cmd)
         if self.round is not None and (now >= self.round.deadline
                                        or self.round.complete(self.b.alive)):
             self._close_round()
@@ -570,6 +615,7 @@ class DecisionCore:
             self.pending = None
         if self._deferred:
             self._answer_deferred()
+        self._expire_auctions()
         self._lead_coalitions()
         if self._listening:
             self._drop_stale_listens()
@@ -678,6 +724,10 @@ class DecisionCore:
         if self.waiting is not None:
             times.append(self.waiting[1])
         times += [oa.deadline for oa in self._deferred.values()]
+        times += [oa.deadline + self.config.award_timeout + 1e-6
+                  for per in self.b.auctions.values() for oa in per.values()
+                  if oa.auctioneer != self.me]
+        times += [ctl.wake_at for ctl in self.controllers.values() if ctl.wake_at is not None]
         if self.config.status_period > 0:
             times.append(self._next_status)
         for t, _ in self.backoff.values():

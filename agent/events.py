@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from protocol.messages import Body, Snapshot, TaskEvent
+from protocol.messages import Body, ObjectState, Snapshot, TaskEvent
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,14 @@ class WorldTask:
 
 
 @dataclass(frozen=True)
+class WorldObjects:
+    """Where boxes and items are now (from the world's state; sent when they moved)."""
+
+    now: float
+    objects: tuple[ObjectState, ...]
+
+
+@dataclass(frozen=True)
 class PeerMessage:
     """A protocol message from another node (already validated and sender-checked by the bus)."""
 
@@ -71,7 +79,8 @@ class Tick:
     now: float
 
 
-Event = Start | BodyUpdate | WorldTask | PeerMessage | PeerJoined | PeerLost | Tick
+Event = (Start | BodyUpdate | WorldTask | WorldObjects | PeerMessage | PeerJoined | PeerLost
+         | Tick)
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,15 @@
 """Execution controllers: how a coalition member turns its task into body commands.
 
-Each task type is a short sequence of phases. `approach` drives to where the task begins;
-arriving there makes the member `ready` (announced with a Join(ready=True)); when every member is
-ready the coalition starts in sync and the member walks through the type's work steps, each a
-body command whose completion is seen in the body updates (arrival, item held...). Whether the
-task is achieved is always the world's call, never the controller's.
+Each task type is a short list of steps. `approach` drives to where the task begins; arriving
+there makes the member `ready` (announced with a Join(ready=True)); when every member is ready the
+coalition starts in sync and the member walks through its steps, each a body command or a wait
+whose end is seen in body updates (arrival, item held, inside the zone), in world task events
+(a rider boarded) or in time (an inspection point's dwell). Whether the task is achieved is
+always the world's call, never the controller's (docs/world.md gives the command semantics).
+
+Board tasks have two roles (missions/docs: carrier first, then rider): the carrier drives to the
+rider, waits for the world to report the rider aboard, and drives to the target zone; the rider
+boards the carrier and alights once carried inside the zone.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import math
 from dataclasses import dataclass, field
 
 from missions.model import Mission, Point, Task, distance
-from protocol.messages import Command
+from protocol.messages import Command, TaskEvent
 
 ARRIVE_TOLERANCE = 0.35  # metres: close enough to count as arrived
 PUSH_STANDOFF = 0.15  # metres between the robot's rim and the box side it pushes
@@ -29,6 +34,10 @@ SELF_PLACING = ("push", "dwell")
 # inside the zone that is as good as the centre, since the item only has to lie in the zone.
 STUCK_NEAR = 1.0
 ZONE_MARGIN = 0.1
+HOLD_MARGIN = 0.25  # seconds beyond an inspection point's dwell before moving on ...
+HOLD_FACTOR = 3.0  # ... at the latest, when the world did not report the point seen
+GRIP_WAIT = 1.0  # seconds for a grip to show in the body state before fetching again
+CARRIER, RIDER = 0, 1  # role indices of a board task
 
 
 def crowd_near(task: Task) -> float:
@@ -54,35 +63,54 @@ class Controller:
     mission: Mission
     robot: str
     task: Task
-    phase: str = "approach"  # approach -> ready -> work -> (work steps) -> finished
+    role: int = 0
+    partner: str = ""  # board: the other member (rider for the carrier, carrier for the rider)
+    meet: Point | None = None  # board: where the carrier picks the rider up
+    phase: str = "approach"  # approach -> ready -> work -> finished
     step: int = 0  # index of the current work step
     goal: Point | None = None  # where the current step drives to
+    hold_until: float = -1.0  # a timed wait in progress (inspection dwell)
+    boarded: bool = False  # board: the world reported the rider aboard
+    points_left: int = 1_000_000  # inspect: points the world still counts as unseen
+    objects: dict[str, Point] = field(default_factory=dict)  # live object positions
     issued: list[Command] = field(default_factory=list)
 
     # ---------------------------------------------------------------- public
     def begin(self, body: Body) -> list[Command]:
         """Start approaching; returns the commands to send now."""
-        p = self.approach_point()
+        p = self.approach_point(body)
         if self.mission.zero_travel or distance(body.pos, p) <= ARRIVE_TOLERANCE:
             self.phase = "ready"
             return []
         self.goal = p
         return [self._cmd("goto", x=p[0], y=p[1])]
 
-    def on_body(self, body: Body) -> list[Command]:
-        """React to a body update: arrivals complete approach and work steps."""
+    def on_body(self, body: Body, now: float) -> list[Command]:
+        """React to a body update: arrivals complete the approach and work steps."""
         if self.phase == "approach" and self._arrived(body):
             self.phase = "ready"
             return []
         if self.phase == "work":
-            return self._advance(body)
+            return self._advance(body, now)
         return []
 
-    def start(self, body: Body) -> list[Command]:
+    def on_world(self, ev: TaskEvent, body: Body, now: float) -> list[Command]:
+        """A task event for this task (the world saw the rider board, for instance)."""
+        if self.task.type == "board" and ev.state in ("started", "progress") and (
+                self.partner in ev.robots or self.robot in ev.robots):
+            self.boarded = True
+        if self.task.type == "inspect" and ev.state in ("started", "progress"):
+            self.points_left = min(self.points_left, round(ev.remaining))
+        return self._advance(body, now) if self.phase == "work" else []
+
+    def on_tick(self, body: Body, now: float) -> list[Command]:
+        return self._advance(body, now) if self.phase == "work" else []
+
+    def start(self, body: Body, now: float) -> list[Command]:
         """The synchronised start: every member is ready."""
         self.phase = "work"
         self.step = 0
-        return self._step_commands(body)
+        return self._step_commands(body, now) + self._advance(body, now)
 
     def stop(self) -> list[Command]:
         return [self._cmd("stop")]
@@ -91,10 +119,19 @@ class Controller:
     def ready(self) -> bool:
         return self.phase in ("ready", "work", "finished")
 
+    @property
+    def wake_at(self) -> float | None:
+        """When a timed wait ends (the core asks for a wake-up then)."""
+        return self.hold_until if self.hold_until >= 0 else None
+
     # ---------------------------------------------------------------- internals
-    def approach_point(self) -> Point:
+    def approach_point(self, body: Body) -> Point:
         m, t = self.mission, self.task
-        start = m.task_start(t)
+        if t.type == "board":
+            if self.role == CARRIER and self.meet is not None:
+                return self.meet
+            return body.pos  # the rider waits where it is
+        start = self._object_pos() or m.task_start(t)
         if t.type == "push" and t.object and not m.zero_travel:
             box = m.box(t.object)
             goal = m.task_end(t)
@@ -104,6 +141,13 @@ class Controller:
             off = max(box.size) / 2.0 + rt.radius + PUSH_STANDOFF
             return (start[0] + dx / n * off, start[1] + dy / n * off)
         return start
+
+    def _object_pos(self) -> Point | None:
+        """Where the task's box or item is now (it may have been moved or dropped)."""
+        t = self.task
+        if t.type in ("push", "carry") and t.object:
+            return self.objects.get(t.object)
+        return None
 
     def _arrived(self, body: Body) -> bool:
         if self.goal is None:
@@ -121,10 +165,10 @@ class Controller:
                                                                     ZONE_MARGIN))
 
     def _steps(self) -> list[tuple[str, Point | None]]:
-        """(command kind, point to reach before the next step) for the task's type."""
+        """(step kind, point it drives to or None) for the task's type and this role."""
         m, t = self.mission, self.task
         if t.type == "carry":
-            return [("grip", None), ("goto", m.task_end(t)), ("release", None)]
+            return [("fetch", None), ("grip", None), ("goto", m.task_end(t)), ("release", None)]
         if t.type == "inspect":
             return [("inspect", p) for p in t.points]
         if t.type == "push":
@@ -132,10 +176,12 @@ class Controller:
         if t.type == "recharge":
             return [("dock", None)]
         if t.type == "board":
-            return [("board", None)]
+            if self.role == CARRIER:
+                return [("await_boarded", None), ("goto", m.task_end(t))]
+            return [("board", None), ("await_in_zone", None), ("alight", None)]
         return [("dwell", None)]
 
-    def _step_commands(self, body: Body) -> list[Command]:
+    def _step_commands(self, body: Body, now: float) -> list[Command]:
         steps = self._steps()
         if self.step >= len(steps):
             self.phase = "finished"
@@ -143,15 +189,21 @@ class Controller:
         kind, point = steps[self.step]
         m, t = self.mission, self.task
         self.goal = point
+        self.hold_until = -1.0
         if kind == "goto" and point is not None:
             return [self._cmd("goto", x=point[0], y=point[1])]
+        if kind == "fetch":
+            p = self._object_pos() or m.task_start(t)
+            self.goal = p
+            if m.zero_travel or distance(body.pos, p) <= ARRIVE_TOLERANCE:
+                return []
+            return [self._cmd("goto", x=p[0], y=p[1])]
         if kind == "inspect" and point is not None:
             return [self._cmd("inspect", x=point[0], y=point[1], duration=t.duration)]
         if kind == "grip":
-            self.goal = None
+            self.hold_until = now + GRIP_WAIT
             return [self._cmd("grip", target=t.object)]
         if kind == "release":
-            self.goal = None
             return [self._cmd("release", target=t.object)]
         if kind == "push":
             end = m.task_end(t)
@@ -160,27 +212,51 @@ class Controller:
             c = m.task_start(t)
             return [self._cmd("dock", target=t.target, x=c[0], y=c[1])]
         if kind == "board":
-            end = m.task_end(t)
-            return [self._cmd("board", target=t.target, x=end[0], y=end[1])]
+            return [self._cmd("board", target=self.partner)]
+        if kind == "alight":
+            return [self._cmd("alight")]
+        if kind in ("await_boarded", "await_in_zone"):
+            return []  # nothing to command: _advance sees when the wait is over
         loc = m.task_start(t)
         return [self._cmd("dwell", x=loc[0], y=loc[1], duration=t.duration)]
 
-    def _advance(self, body: Body) -> list[Command]:
+    def _step_done(self, kind: str, body: Body, now: float) -> bool:
+        if kind in ("goto", "fetch"):
+            return self._arrived(body)
+        if kind == "inspect":
+            if self.hold_until < 0:
+                if not self._arrived(body):
+                    return False
+                # The world counts the point after its dwell and reports the points left; if
+                # no such report comes, move on after a generous multiple of the dwell.
+                self.hold_until = now + HOLD_FACTOR * self.task.duration + HOLD_MARGIN
+            left = len(self.task.points) - (self.step + 1)
+            return self.points_left <= left or now >= self.hold_until
+        if kind == "grip":
+            if body.carrying == self.task.object:
+                return True
+            if now >= self.hold_until >= 0:  # refused (out of reach): fetch it again
+                self.step -= 2  # _advance steps forward to "fetch"
+                return True
+            return False
+        if kind == "release":
+            return body.carrying == ""
+        if kind == "board":
+            return self.boarded
+        if kind == "await_boarded":
+            return self.boarded
+        if kind == "await_in_zone":
+            zone = self.mission.arena.zone(self.task.target).rect
+            return self.mission.zero_travel or (zone.contains(body.x, body.y) and not body.moving)
+        return False  # dwell, push, dock, alight: the world says when the task is achieved
+
+    def _advance(self, body: Body, now: float) -> list[Command]:
+        out: list[Command] = []
         steps = self._steps()
-        if self.step >= len(steps):
-            return []
-        kind, _ = steps[self.step]
-        done = False
-        if kind in ("goto", "inspect"):
-            done = self._arrived(body)
-        elif kind == "grip":
-            done = body.carrying == self.task.object
-        elif kind == "release":
-            done = body.carrying == ""
-        if not done:
-            return []
-        self.step += 1
-        return self._step_commands(body)
+        while self.step < len(steps) and self._step_done(steps[self.step][0], body, now):
+            self.step += 1
+            out += self._step_commands(body, now)
+        return out
 
     def _cmd(self, kind: str, *, x: float = 0.0, y: float = 0.0, target: str = "",
              duration: float = 0.0) -> Command:

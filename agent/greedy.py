@@ -28,7 +28,15 @@ class Greedy(Strategy):
         busy = v.beliefs.busy_robots()
         same = [r for r in v.beliefs.alive if r not in busy and r != v.me
                 and self._choice(r, v.beliefs.peers[r].pos, now) == tid]
-        return Selection(tid, lead=all(robot_sort_key(v.me) < robot_sort_key(r) for r in same))
+        task = v.beliefs.tasks[tid].task
+        mine = (self._reach(v.me, v.body.pos, task, now), robot_sort_key(v.me))
+        return Selection(tid, lead=all(
+            mine < (self._reach(r, v.beliefs.peers[r].pos, task, now), robot_sort_key(r))
+            for r in same))
+
+    def _reach(self, robot: str, pos, task, now: float) -> float:
+        rt = self.view.mission.robot_type(robot)
+        return round(reach_time(self.view.mission, rt, pos, now, now, task), 9)
 
     def _choice(self, robot: str, pos, now: float) -> str | None:
         """The active task `robot` can reach soonest (ties: lower task id), among those the free

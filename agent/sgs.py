@@ -156,12 +156,15 @@ def justify(prob: Problem, start: list[float], succs: list[list[int]]) -> list[f
     rev_jobs = tuple(Job(j.dur, j.dem, tuple(succs[i]), 0.0) for i, j in enumerate(jobs))
     rev_fixed = tuple((ms - e, ms - s, d) for s, e, d in prob.fixed)
     rev = Problem(rev_jobs, prob.caps, 0.0, rev_fixed)
-    by_finish = sorted(range(n), key=lambda j: (-(start[j] + jobs[j].dur), -start[j], j))
+    # Ties (zero-duration jobs) fall back on a topological rank so both lists stay
+    # precedence-feasible: successors first going backward, predecessors first going forward.
+    rank = {j: i for i, j in enumerate(topo_order(prob))}
+    by_finish = sorted(range(n), key=lambda j: (-(start[j] + jobs[j].dur), -start[j], -rank[j]))
     rstart = serial_sgs(rev, by_finish)
     back = [ms - (rstart[j] + jobs[j].dur) for j in range(n)]
     if any(back[j] < jobs[j].release - EPS for j in range(n)):
         return start  # the mirrored pass broke a release time: keep what we had
-    by_start = sorted(range(n), key=lambda j: (back[j], j))
+    by_start = sorted(range(n), key=lambda j: (back[j], rank[j]))
     fwd = serial_sgs(prob, by_start)
     return fwd if makespan(prob, fwd) <= ms + EPS else start
 

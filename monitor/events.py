@@ -13,7 +13,8 @@ other fields per kind are:
 | robot_killed       | robot (fault injected: SIGKILL or sim kill; precedes robot_dead)   |
 | auction            | task, auction_id, auctioneer                                       |
 | award              | task, auction_id, auctioneer, members (list of robot ids),         |
-|                    | roles ({robot: role index})                                        |
+|                    | roles ({robot: role index}); coalition (the coalition a recruit    |
+|                    | award completes, absent for a new coalition)                       |
 | join / leave       | task, auction_id, robot (+ ready, role for join; reason for leave) |
 | task_started       | task, auction_id, robots (the coalition starts executing)          |
 | task_interrupted   | task, auction_id, robots, reason (coalition stopped executing)     |

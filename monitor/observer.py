@@ -95,7 +95,11 @@ class Observer:
                 self._emit(t, "robot_alive", robot=node, **extra)
             return
         if node in self.alive:
+            gone = [c for c in self._live() if c.members == {node} and c.executing]
             self._emit(t, "robot_dead", robot=node, **extra)
+            for c in gone:  # its last member died while working on it
+                self._emit(t, "task_interrupted", task=c.task, auction_id=c.auction_id,
+                           robots=[node], reason="coalition lost its last member")
 
     def killed(self, t: float, robot: str) -> None:
         """A fault was injected (SIGKILL, sim kill): recorded before its death is observed."""
@@ -163,12 +167,14 @@ class Observer:
 
     def _award(self, t: float, sender: str, aw: Award) -> None:
         members = {m.robot for m in aw.members}
-        current = [c for c in self._current(aw.task) if sender in c.members]
+        grown = self.coalitions.get(aw.coalition) if aw.coalition else None
+        extra = {"coalition": aw.coalition} if aw.coalition else {}
         self._emit(t, "award", task=aw.task, auction_id=aw.auction_id, auctioneer=sender,
                    members=sorted(members), roles={m.robot: m.role for m in
-                                                   sorted(aw.members, key=lambda m: m.robot)})
+                                                   sorted(aw.members, key=lambda m: m.robot)},
+                   **extra)
         if aw.task in self.freed and aw.task not in self.achieved:
-            aid = current[0].auction_id if current else aw.auction_id
+            aid = grown.auction_id if grown is not None else aw.auction_id
             self._emit(t, "reassigned", task=aw.task, auction_id=aid, robots=sorted(members),
                        freed_at=self.freed[aw.task])
 
@@ -220,10 +226,13 @@ class Observer:
     def _apply_award(self, rec: Event, t: float) -> None:
         members = set(rec["members"])
         roles = {r: int(i) for r, i in rec.get("roles", {}).items()}
-        current = [c for c in self._current(rec["task"]) if rec["auctioneer"] in c.members]
-        if current:  # a leader's recruit round: the same coalition, grown
-            current[0].members |= members
-            current[0].roles.update(roles)
+        grown = self.coalitions.get(rec.get("coalition", ""))
+        if grown is not None:  # a leader's recruit round: the same coalition, grown
+            if not grown.closed:
+                grown.members |= members
+                grown.roles.update(roles)
+        elif rec["auction_id"] in self.coalitions:
+            return  # a copy of an award already recorded
         else:
             self.coalitions[rec["auction_id"]] = Coalition(
                 rec["task"], rec["auction_id"], rec["auctioneer"], members, roles, since=t)
@@ -283,6 +292,8 @@ class Observer:
             if node in c.members:
                 c.members.discard(node)
                 c.ready.discard(node)
+                if not c.members:
+                    c.closed = True
                 if c.task not in self.achieved:
                     self.freed.setdefault(c.task, t)
 

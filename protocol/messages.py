@@ -216,6 +216,8 @@ class Award:
     task: str = ident()
     auction_id: str = ident()
     members: tuple[Member, ...] = items(max_len=1000)
+    coalition: str = ident("")  # a recruit round's award: the coalition (its auction id) it
+    # completes, whose full membership `members` then is; "" for a new coalition
 
 
 @dataclass(frozen=True, kw_only=True)

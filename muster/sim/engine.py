@@ -15,19 +15,25 @@ from pathlib import Path
 
 from agent.core import DecisionCore
 from agent.events import Action, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start, \
-    Tick, WakeUp, WorldTask
+    Tick, WakeUp, WorldObjects, WorldTask
 from agent.strategy import CoreConfig
 from missions.model import Mission
 from monitor.events import EventLog
 from monitor.observer import Observer
 from monitor.summary import summarize
 from protocol.keys import WORLD_NODE
+from protocol.dedup import SeenFilter
 from protocol.memory_bus import MemoryNetwork
 from protocol.messages import Command, Envelope, TaskEvent
 
 from .world import SimWorld
 
 OBSERVER_NODE = "observer"
+MAX_TURNS_PER_INSTANT = 10_000  # a bug detector: real exchanges settle in a few turns
+
+
+class Livelock(RuntimeError):
+    """The cores exchanged messages endlessly at one instant (a protocol bug)."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,7 @@ class Simulation:
         self._timers: list[tuple[float, int, str]] = []
         self._task_subs: dict[str, dict[tuple[str, str], object]] = {}
         self._pending: dict[str, list] = {}
+        self._seen = SeenFilter()
         self._seq = itertools.count()
         self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
         self.killed: list[dict] = []
@@ -155,7 +162,8 @@ class Simulation:
             self.world.apply(env.body)
 
     def _on_observed(self, key: str, env: Envelope) -> None:
-        self.observer.on_message(self.net.now, env.sender, env.body)
+        if self._seen.fresh(env):  # the network may duplicate: log each message once
+            self.observer.on_message(self.net.now, env.sender, env.body)
 
     def _act(self, robot: str, actions: list[Action]) -> None:
         bus = self.buses[robot]
@@ -213,7 +221,12 @@ class Simulation:
 
     def _pump(self) -> None:
         """Run every handler due now, and what they cause at the same instant."""
+        turns = 0
         while True:
+            turns += 1
+            if turns > MAX_TURNS_PER_INSTANT:
+                raise Livelock(f"{turns} message turns at sim time {self.net.now:.6f} without "
+                               "time moving: the cores keep answering each other")
             self.net.deliver_due()
             n = self.world_bus.poll()
             self._publish_world()
@@ -238,6 +251,10 @@ class Simulation:
         for robot, up in updates:
             if robot in self.cores:
                 self._queue(robot, up)
+        objects = tuple(self.world.drain_objects())
+        if objects:  # as the world's state telemetry would show them
+            for robot in self.cores:
+                self._queue(robot, WorldObjects(now, objects))
         return len(events) + len(updates)
 
     def _fire_timers(self, t: float) -> None:

@@ -22,7 +22,7 @@ from agent.classify import can_fill
 from agent.costs import PUSH_SPEED_FACTOR
 from agent.events import BodyUpdate
 from missions.model import Mission, Point, Task, distance
-from protocol.messages import Command, TaskEvent
+from protocol.messages import Command, ObjectState, TaskEvent
 
 GRAVITY = 9.81
 REACH = 0.6  # m: grip/board distance
@@ -97,6 +97,7 @@ class SimWorld:
         self._seq = itertools.count()
         self.events: list[TaskEvent] = []
         self.updates: dict[str, BodyUpdate] = {}
+        self.moved: set[str] = set()  # objects whose position changed since the last drain
         self.distance: dict[str, float] = {r: 0.0 for r in self.bodies}
 
     # ------------------------------------------------------------------ clock
@@ -113,6 +114,8 @@ class SimWorld:
                 self._work_done(ident, token)
             elif kind == "blocked":
                 self._check_blocked(ident, token)
+            elif kind == "visit":
+                self._visit_due(ident, token)
         self.now = max(self.now, t)
 
     def _at(self, t: float, kind: str, ident: str, token: int) -> None:
@@ -122,6 +125,16 @@ class SimWorld:
         ev, up = self.events, list(self.updates.items())
         self.events, self.updates = [], {}
         return ev, up
+
+    def drain_objects(self) -> list[ObjectState]:
+        """Objects that moved since the last call, as the world would report them."""
+        out = []
+        for oid in sorted(self.moved):
+            p = self.items.get(oid) if oid in self.items else self.boxes.get(oid)
+            if p is not None:
+                out.append(ObjectState(id=oid, x=p[0], y=p[1], held_by=self.holder.get(oid, "")))
+        self.moved.clear()
+        return out
 
     # ------------------------------------------------------------------ commands
     def apply(self, cmd: Command) -> None:
@@ -167,6 +180,7 @@ class SimWorld:
         if body.carrying:
             self.items[body.carrying] = body.pos
             self.holder.pop(body.carrying, None)
+            self.moved.add(body.carrying)
             body.carrying = ""
         work, body.work = body.work, ""
         if work:
@@ -198,9 +212,11 @@ class SimWorld:
     def _carry_along(self, body: SimBody) -> None:
         if body.carrying:
             self.items[body.carrying] = body.pos
+            self.moved.add(body.carrying)
         for other in self.bodies.values():
             if other.carrier == body.robot:
                 other.pos = body.pos
+                self._update(other)
 
     def _arrive(self, robot: str, token: int) -> None:
         body = self.bodies[robot]
@@ -212,19 +228,18 @@ class SimWorld:
         if body.kind == "inspect" and body.work:
             tp = self.tasks.get(body.work)
             if tp is not None and not tp.achieved:
-                dwell = tp.task.duration * tp.scale
-                if dwell > 0:  # stay at the point for its inspection time
-                    body.t0, body.t1, body.a, body.b = self.now, self.now + dwell, body.pos, body.pos
-                    body.kind = "inspecting"
-                    self._at(body.t1, "arrive", robot, body.token)
-                    self._start(tp, (robot,))
-                    return
-                self._visit(body, tp)
-        elif body.kind == "inspecting" and body.work:
-            tp = self.tasks.get(body.work)
-            if tp is not None:
-                self._visit(body, tp)
+                # As the world does: a point counts once the robot stayed there its duration.
+                self._start(tp, (robot,))
+                self._at(self.now + tp.task.duration * tp.scale, "visit", robot, body.token)
         self._update(body)
+
+    def _visit_due(self, robot: str, token: int) -> None:
+        body = self.bodies[robot]
+        if token != body.token or not body.alive or body.moving or body.kind != "inspect":
+            return
+        tp = self.tasks.get(body.work)
+        if tp is not None and not tp.achieved:
+            self._visit(body, tp)
 
     def _visit(self, body: SimBody, tp: TaskPhys) -> None:
         task = tp.task
@@ -233,9 +248,15 @@ class SimWorld:
         for i, p in enumerate(task.points):
             if distance(p, body.pos) <= 0.3 or self.m.zero_travel:
                 tp.visited.add(i)
+        tp.robots = (body.robot,)
         self._start(tp, (body.robot,))
         if len(tp.visited) == len(task.points):
             self._achieve(tp)
+        else:
+            left = len(task.points) - len(tp.visited)
+            self.events.append(TaskEvent(task=task.id, state="progress",
+                                         progress=len(tp.visited) / len(task.points),
+                                         remaining=float(left), robots=(body.robot,)))
 
     # ------------------------------------------------------------------ items and boarding
     def _grip(self, body: SimBody, item: str) -> None:
@@ -257,6 +278,7 @@ class SimWorld:
         body.carrying = ""
         self.holder.pop(item, None)
         self.items[item] = body.pos
+        self.moved.add(item)
         for tp in self.tasks.values():
             t = tp.task
             if t.type == "carry" and t.object == item and not tp.achieved:
@@ -361,6 +383,7 @@ class SimWorld:
         tp.token += 1
         if tp.running_since >= 0:  # the box was moving: it stops where it is now
             self.boxes[t.object] = self._box_position(tp)
+            self.moved.add(t.object)
             tp.running_since = -1.0
         if not pushers:
             tp.blocked_since = -1.0
@@ -391,6 +414,7 @@ class SimWorld:
     def _push_arrived(self, tp: TaskPhys) -> None:
         goal = self.m.task_end(tp.task)
         self.boxes[tp.task.object] = goal
+        self.moved.add(tp.task.object)
         for r in tp.robots:
             b = self.bodies[r]
             if b.alive:
@@ -443,8 +467,9 @@ class SimWorld:
             return
         tp.started = True
         tp.robots = robots
+        left = float(len(tp.task.points) - len(tp.visited)) if tp.task.type == "inspect" else 0.0
         self.events.append(TaskEvent(task=tp.task.id, state="started", progress=0.0,
-                                     robots=robots))
+                                     remaining=left, robots=robots))
 
     def _achieve(self, tp: TaskPhys) -> None:
         if tp.achieved:

@@ -26,8 +26,9 @@ class Wire:
         return make_envelope(sender, self.seq[sender], body, sim_time, 1000.0 + sim_time)
 
 
-def award(task: str, aid: str, *robots: str) -> Award:
-    return Award(task=task, auction_id=aid,
+def award(task: str, aid: str, *robots: str, coalition: str = "") -> Award:
+    """An award; with `coalition`, a leader's recruit award completing that coalition."""
+    return Award(task=task, auction_id=aid, coalition=coalition,
                  members=tuple(Member(robot=r, role=i, cost=1.0) for i, r in enumerate(robots)))
 
 

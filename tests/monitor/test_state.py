@@ -62,7 +62,7 @@ def test_a_death_frees_the_task_and_its_reassignment_is_flagged():
     assert s.robots["r2"].alive is False
     assert s.coalitions_of("meet")[0].members == {"r1"}
     assert s.feed[-1].flag == "death" and "r2" in s.feed[-1].text
-    s.on_message(w.env("r1", award("meet", "m1.b", "r1", "r3"), 3.0), W0 + 3)
+    s.on_message(w.env("r1", award("meet", "m1.b", "r1", "r3", coalition="m1"), 3.0), W0 + 3)
     assert s.observer.reallocations == 1
     assert s.coalitions_of("meet")[0].members == {"r1", "r3"}  # the leader's coalition, grown
     assert s.feed[-1].flag == "realloc" and "r1, r3" in s.feed[-1].text

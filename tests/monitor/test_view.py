@@ -36,7 +36,7 @@ def scene() -> MissionState:
     s.on_message(w.env("r1", join("meet", "m1", ready=True), 11.5), W0 + 1.3)
     s.killed("r2", W0 + 1.35)
     s.on_liveliness("r2", False, W0 + 1.4)
-    s.on_message(w.env("r1", award("meet", "m1.b", "r1", "r3"), 12.0), W0 + 1.5)
+    s.on_message(w.env("r1", award("meet", "m1.b", "r1", "r3", coalition="m1"), 12.0), W0 + 1.5)
     s.on_message(w.env("r1", Status(robot="r1", x=5.0, y=5.0, theta=0.0, battery=150.0,
                                     state="forming", task="meet", role=0), 12.0), W0 + 1.6)
     s.on_message(w.env("world", WorldState(time=12.0, speed=5.0, robots=(

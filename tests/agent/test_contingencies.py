@@ -1,0 +1,106 @@
+"""Contingencies (file 000 §IV; file 002 §4.1): deaths, repair, bounded waits, time limits,
+restarts, and the consumable-capacity rule of Algorithm 2."""
+
+from __future__ import annotations
+
+from agent.events import Start
+from agent.strategy import CoreConfig
+from missions.loader import loads_mission
+from monitor.invariants import check
+from muster.sim.engine import SimOptions, simulate
+
+from agent_kit import QUIET, dwell_mission, started_core, task
+
+
+def kinds(events, kind, **match):
+    return [e for e in events if e["kind"] == kind and all(e.get(k) == v for k, v in match.items())]
+
+
+def test_a_member_lost_mid_task_is_replaced_and_the_task_done():
+    m = dwell_mission(task("t", "x", 2, 10), fleet="a = 3")
+    r = simulate(m, SimOptions(kills=(("r1", 4.0),), config=QUIET))
+    assert r.achieved
+    reassigned = kinds(r.events, "reassigned", task="t")
+    assert reassigned and reassigned[0]["freed_at"] == 4.0
+    assert "r3" in reassigned[0]["robots"]
+    assert check(r.events, m) == []
+
+
+def test_a_coalition_that_cannot_be_repaired_disbands_after_the_bounded_wait():
+    m = dwell_mission(task("t", "x", 2, 10), fleet="a = 2")
+    cfg = CoreConfig(status_period=0.0, status_on_change=False, recruit_timeout=3.0)
+    r = simulate(m, SimOptions(kills=(("r1", 4.0),), config=cfg, max_time=100))
+    assert not r.achieved  # one x robot left for a task needing two: infeasible
+    leaves = kinds(r.events, "leave", task="t", reason="disband")
+    assert leaves and leaves[0]["t"] >= 4.0 + 3.0 - 1e-6
+    assert check(r.events, m) == []  # infeasible, so "feasible missions are achieved" holds
+
+
+INSPECT = """
+[mission]
+id = "limits"
+[arena]
+size = [40, 10]
+[robot_types.slow]
+capabilities = {camera = 1.0}
+speed = 0.2
+[robot_types.fast]
+capabilities = {camera = 1.0}
+speed = 2.0
+[[fleet.robots]]
+id = "slow1"
+type = "slow"
+pose = [1, 5, 0]
+[[fleet.robots]]
+id = "fast1"
+type = "fast"
+pose = [30, 5, 0]
+[[tasks]]
+id = "look"
+type = "inspect"
+reqcap = ["camera"]
+points = [[2, 5], [38, 5]]
+duration = 1
+time_limit = 30
+"""
+
+
+def test_a_task_over_its_time_limit_is_redistributed():
+    m = loads_mission(INSPECT)
+    r = simulate(m, SimOptions(strategy="greedy", config=QUIET, max_time=1000))
+    first = kinds(r.events, "award", task="look")[0]
+    assert first["members"] == ["slow1"]  # the nearest robot takes it first
+    timeout = kinds(r.events, "leave", task="look", reason="timeout")
+    assert timeout and timeout[0]["robot"] == "slow1"
+    later = kinds(r.events, "award", task="look")[-1]
+    assert later["members"] == ["fast1"]  # slow1 is penalized for this task now
+    assert r.achieved
+    assert check(r.events, m) == []
+
+
+def test_a_restarted_robot_rebuilds_its_beliefs_from_snapshots():
+    m = dwell_mission(task("t1", "x", 1, 2) + task("t2", "x", 1, 2, ("t1",)), fleet="a = 2")
+    peer, _ = started_core(m, "r2")
+    peer.b.mark_achieved("t1", 2.0)
+    snap = peer.snapshot()
+    fresh, _ = started_core(m, "r1")  # knows nothing: would redo t1
+    assert not fresh.b.achieved("t1")
+    restarted, _ = (lambda c: (c, c.handle(Start(5.0, (snap,)))))(
+        __import__("agent.core", fromlist=["DecisionCore"]).DecisionCore(m, "r1", "dptss", QUIET))
+    assert restarted.b.achieved("t1")
+    assert "t1" not in restarted.cls.eligible()
+
+
+def test_algorithm_2_keeps_battery_for_critical_tasks():
+    m = dwell_mission(task("crit", "x", 2, 10) + task("side", "x", 1, 10), fleet="a = 2")
+    core, _ = started_core(m, "r1")
+    crit = [("crit", 1.0)]
+    rt = m.robot_type("r1")
+    need = rt.battery.work * 10  # both tasks cost 10 s of work
+    core.body.battery = need * 1.5  # enough for the critical one, not for both
+    assert core.strategy._capacity_allows("crit", crit)
+    assert not core.strategy._capacity_allows("side", crit)
+    core.body.battery = need * 3
+    assert core.strategy._capacity_allows("side", crit)
+    core.body.battery = need * 0.5  # cannot even cover the critical one: hold nothing back
+    assert core.strategy._capacity_allows("side", crit) is False  # 0.5 * need - need < 0

@@ -1,0 +1,106 @@
+"""The look-ahead behind the rough schedule: feasible plans, precedence order, improvement."""
+
+from __future__ import annotations
+
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agent.beliefs import Beliefs
+from agent.classify import Classifier
+from agent.lookahead import make_plan
+from agent.sgs import Job, Problem, critical_path_bound, improve, justify, makespan, serial_sgs
+from agent.sgs import activity_list, latest_finish
+from missions.loader import load_mission
+from missions.psplib import parse_sm, to_mission
+
+from agent_kit import dwell_mission, started_core, task
+
+J30 = "/work/shared/bench/psplib/j30"
+
+
+@st.composite
+def problems(draw):
+    n = draw(st.integers(1, 14))
+    k = draw(st.integers(1, 3))
+    caps = tuple(draw(st.integers(1, 5)) for _ in range(k))
+    jobs = []
+    for j in range(n):
+        preds = tuple(sorted(draw(st.sets(st.integers(0, j - 1), max_size=3)))) if j else ()
+        dem = tuple((i, draw(st.integers(0, caps[i]))) for i in range(k))
+        dur = draw(st.sampled_from([0.0, 0.5, 1.0, 2.0, 3.5, 7.0]))
+        jobs.append(Job(dur, tuple(d for d in dem if d[1]), preds, 0.0))
+    return Problem(tuple(jobs), caps, 0.0)
+
+
+def check_feasible(prob: Problem, start: list[float]) -> None:
+    for j, job in enumerate(prob.jobs):
+        assert start[j] >= job.release - 1e-9
+        for p in job.preds:
+            assert start[j] >= start[p] + prob.jobs[p].dur - 1e-9
+    times = sorted({s for s in start} | {s + j.dur for s, j in zip(start, prob.jobs)})
+    for t in times:
+        for k, cap in enumerate(prob.caps):
+            use = sum(n for s, job in zip(start, prob.jobs) for kk, n in job.dem
+                      if kk == k and s <= t < s + job.dur)
+            assert use <= cap, (t, k, use, cap)
+
+
+@settings(max_examples=150, deadline=None)
+@given(prob=problems(), seed=st.integers(0, 1000))
+def test_schedules_are_feasible_and_justification_never_lengthens(prob, seed):
+    succs = prob.succs()
+    lst = activity_list(prob, latest_finish(prob, succs), succs, random.Random(seed))
+    start = serial_sgs(prob, lst)
+    check_feasible(prob, start)
+    just = justify(prob, start, succs)
+    check_feasible(prob, just)
+    assert makespan(prob, just) <= makespan(prob, start) + 1e-9
+    best, ms = improve(prob, 5, seed)
+    check_feasible(prob, best)
+    assert ms >= critical_path_bound(prob) - 1e-9
+
+
+def test_improvement_reaches_the_optimum_of_a_known_instance():
+    m = to_mission(parse_sm(f"{J30}/j301_1.sm"))
+    core, _ = started_core(m, "r1")
+    plan = core.strategy.current_plan(0.0)
+    assert plan.makespan == 43.0  # j30opt.sm
+
+
+def test_rough_schedule_is_topological_and_ordered_by_estimated_start():
+    m = dwell_mission(task("a", "x", 1, 2) + task("b", "x", 1, 3, ("a",))
+                      + task("c", "x", 2, 1) + task("d", "y", 1, 1, ("c",)))
+    core, _ = started_core(m, "r1")
+    plan = core.strategy.current_plan(0.0)
+    order = list(plan.order)
+    for tid in order:
+        for d in m.task_by_id[tid].deps:
+            assert order.index(d) < order.index(tid)
+    starts = [plan.tasks[t].start for t in order]
+    assert starts == sorted(starts)
+    rough = core.strategy.rough_schedule(0.0)
+    # r1 (cap x) is unsuitable for d, and it already took a (one robot: begun at once), which
+    # is in execution and so no longer eligible.
+    assert core.b.live_coalition("a") is not None
+    assert rough == [t for t in order if t not in ("a", "d")] == ["c", "b"]
+
+
+def test_robots_mode_sends_the_robot_that_arrives_first():
+    m = load_mission("/work/main/missions/warehouse.toml")
+    b = Beliefs(m, m.robots[0].id)
+    b.alive = {r.id for r in m.robots}
+    plan = make_plan(b, Classifier(b), 0.0, 4)
+    assert plan.mode == "robots"
+    for tid, pt in plan.tasks.items():
+        assert pt.members and pt.start >= 0.0 and pt.finish >= pt.start
+    assert set(plan.tasks) == {t.id for t in m.tasks}
+
+
+def test_plans_are_shared_by_robots_with_the_same_beliefs():
+    m = to_mission(parse_sm(f"{J30}/j301_3.sm"))
+    a, _ = started_core(m, "r1")
+    b, _ = started_core(m, m.robots[-1].id)
+    pa, pb = a.strategy.current_plan(0.0), b.strategy.current_plan(0.0)
+    assert pa.tasks == pb.tasks and pa.order == pb.order

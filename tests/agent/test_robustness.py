@@ -1,0 +1,51 @@
+"""Random interleavings: message delays, duplicates, reordering and robot deaths in the
+in-memory bus, on random missions. Whatever happens, the run invariants hold (the invariant
+checker also demands that a mission the survivors can achieve is achieved)."""
+
+from __future__ import annotations
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from agent.strategy import CoreConfig
+from missions.generate import random_mission
+from missions.psplib import parse_sm, to_mission
+from monitor.invariants import check
+from muster.sim.engine import SimOptions, simulate
+
+CFG = CoreConfig(status_period=0.0, status_on_change=False, initial_passes=30, repair_passes=4)
+
+
+@st.composite
+def scenarios(draw):
+    kind = draw(st.sampled_from(["random", "psplib"]))
+    seed = draw(st.integers(0, 10_000))
+    if kind == "random":
+        mission = random_mission(draw(st.integers(3, 10)), draw(st.integers(3, 7)), seed=seed)
+    else:
+        inst = draw(st.sampled_from(["j301_1", "j301_2", "j305_3", "j3011_7", "j3020_4"]))
+        mission = to_mission(parse_sm(f"/work/shared/bench/psplib/j30/{inst}.sm"))
+    robots = [r.id for r in mission.robots]
+    kills = draw(st.lists(st.tuples(st.sampled_from(robots), st.floats(0.0, 30.0)),
+                          max_size=2, unique_by=lambda k: k[0]))
+    opts = SimOptions(
+        strategy=draw(st.sampled_from(["dptss", "greedy"])), seed=seed,
+        latency=(0.0, draw(st.sampled_from([0.0, 0.005, 0.05]))),
+        duplicate=draw(st.sampled_from([0.0, 0.05])),
+        reorder=draw(st.sampled_from([0.0, 0.05])),
+        duration_noise=draw(st.sampled_from([0.0, 0.3])),
+        kills=tuple(kills), max_time=3000.0, config=CFG)
+    return mission, opts
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sc=scenarios())
+def test_invariants_hold_under_random_interleavings_and_deaths(sc):
+    mission, opts = sc
+    result = simulate(mission, opts)
+    what = (f"{mission.id} strategy={opts.strategy} seed={opts.seed} latency={opts.latency} "
+            f"dup={opts.duplicate} reorder={opts.reorder} noise={opts.duration_noise} "
+            f"kills={opts.kills}")
+    assert check(result.events, mission) == [], what
+    if not opts.kills:
+        assert result.achieved, what
