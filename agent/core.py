@@ -784,6 +784,7 @@ class DecisionCore:
                               formed_at=self.now, since=self.now)
                 c.state = state
                 self.b.coalitions[tb.auction_id] = c
+                self.b.version += 1  # the coalition indexes are rebuilt from the version
                 self.cls.touch(tb.task)
         for st in snap.status:
             self.b.update_peer(st, self.now)
