@@ -6,8 +6,9 @@ reference this mirrors). One loop owns everything: bus callbacks only enqueue, `
 the handlers on this thread, and every handler turns what arrived into one core event whose
 actions are carried out at once:
 
-- `world/state` (latest only): advances the world clock (agent.clock) and, for this robot's body,
-  becomes a `BodyUpdate` when worth one (agent.bodyfeed);
+- `world/state` (latest only): advances the world clock (agent.clock); this robot's body
+  becomes a `BodyUpdate` when worth one, and boxes or items that moved a `WorldObjects`
+  (agent.bodyfeed);
 - status, intent, auction, award, join, leave (from other robots): `PeerMessage`;
   `task/<id>` from the world: `WorldTask` stamped with the world's own time;
 - bids only for the tasks the core auctions (`Listen` actions);
@@ -38,11 +39,11 @@ from dataclasses import dataclass
 from protocol.bus import Bus, Subscription
 from protocol.messages import Command, Envelope, Snapshot, TaskEvent, WorldState
 
-from .bodyfeed import BodyFeed
+from .bodyfeed import BodyFeed, ObjectFeed
 from .clock import WorldClock
 from .core import DecisionCore
 from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start,
-                     Tick, WakeUp, WorldTask)
+                     Tick, WakeUp, WorldObjects, WorldTask)
 
 log = logging.getLogger("muster.agent")
 
@@ -83,6 +84,7 @@ class AgentRuntime:
         self.wall = wall
         self.clock = WorldClock()
         self.feed = BodyFeed(self.me)
+        self.objects = ObjectFeed()
         self.fed: Counter[str] = Counter()  # core events by type
         self.started = False
         self._robots = frozenset(core.mission.robot_by_id)
@@ -197,12 +199,16 @@ class AgentRuntime:
         self.clock.observe(ws.time, ws.speed, self.wall())
         if not self.started:
             return
+        now = self.now()
         for rs in ws.robots:
             if rs.id == self.me:
-                up = self.feed.update(rs, self.now())
+                up = self.feed.update(rs, now)
                 if up is not None:
                     self._batch.append(up)
                 break
+        moved = self.objects.update(ws.objects)
+        if moved:
+            self._batch.append(WorldObjects(now, moved))
 
     def _on_message(self, key: str, env: Envelope) -> None:
         if env.sender == self.me:
