@@ -3,8 +3,9 @@
 The body comes from the monitor's event log through `monitor.summary.summarize(events,
 mission)`; when that is not available (or the log is missing) it is computed here from the same
 event records, with the message counts the launcher heard itself. The launcher's own
-observations then win where they are ground truth: `achieved` and `makespan` come from the
-world's task events (the mission must complete even with the monitor dead), `wall_seconds`
+observations then win where they are ground truth: `achieved`, `makespan` and each task's `end`
+come from the world's task events (the mission must complete even with the monitor dead, and
+the monitor's times are its estimates at receipt), `wall_seconds`
 from the launcher's clock, and `killed` from the kills it applied, each with `detection_ms`
 (SIGKILL to the death seen by the launcher's liveliness watch) and `reassign_ms` (SIGKILL to
 the freed task's new coalition).
@@ -106,9 +107,9 @@ def run_summary(events: list[Event], mission: Mission, *, strategy: str, seed: i
     s["makespan"] = round(max(achieved.values(), default=0.0), 6)
     s["wall_seconds"] = round(wall_seconds, 4)
     by_id = {t["id"]: t for t in s.get("tasks", []) if isinstance(t, dict) and "id" in t}
-    for tid, t_end in achieved.items():  # what the log missed (monitor down), the world knew
+    for tid, t_end in achieved.items():  # the world's own stamps (also what a log missed)
         task = by_id.get(tid)
-        if task is not None and task.get("end") is None:
+        if task is not None:
             task["state"], task["end"] = "achieved", round(t_end, 6)
     if not s.get("messages"):
         s["messages"] = dict(sorted(messages.items()))
