@@ -29,8 +29,6 @@ def up(
         None, "--router", help="Use this router endpoint instead of starting one."),
     ready_timeout: float = typer.Option(60.0, "--ready-timeout",
                                         help="Wall seconds for every process to come up."),
-    dev_skip_monitor: bool = typer.Option(False, "--dev-skip-monitor", hidden=True,
-                                          help="TEMPORARY: run without `muster monitor`."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
     """Launch a mission locally: router, monitor, world and one agent process per robot.
@@ -47,7 +45,7 @@ def up(
 
     with user_errors(verbose):
         req = UpRequest(mission, robots, strategy, speed, seed, headless, json_file, run_dir,
-                        tuple(kill), timeout, router, verbose, ready_timeout, dev_skip_monitor)
+                        tuple(kill), timeout, router, verbose, ready_timeout)
         outcome = Launcher(req).run()
     print_outcome(outcome)
     raise typer.Exit(outcome.exit_code)

@@ -62,7 +62,6 @@ class UpRequest:
     router: str | None = None
     verbose: bool = False
     ready_timeout: float = 60.0  # wall seconds for every process to come up
-    dev_skip_monitor: bool = False  # TEMPORARY: until `muster monitor` exists in the tree
 
 
 @dataclass
@@ -173,17 +172,13 @@ class Launcher:
         except BusError as exc:
             raise UsageError(str(exc)) from None
         self.watch = RunWatch(self.bus, self.mission)
-        if self.req.dev_skip_monitor:  # TEMPORARY: the launcher's observer writes the log
-            from monitor.events import EventLog
-            self.watch.observer.log = EventLog(self.rd.events)
         self.watch.setup()
         mission_file = str(self.rd.mission)
-        if not self.req.dev_skip_monitor:
-            self._spawn(MONITOR_NODE, "monitor", muster_argv(
-                "monitor", "--mission", mission_file, "--connect", endpoint,
-                "--run-dir", str(self.rd.path), "--strategy", self.req.strategy,
-                "--seed", str(self.req.seed)))
-            self._wait_tokens([MONITOR_NODE])
+        self._spawn(MONITOR_NODE, "monitor", muster_argv(
+            "monitor", "--mission", mission_file, "--connect", endpoint,
+            "--run-dir", str(self.rd.path), "--strategy", self.req.strategy,
+            "--seed", str(self.req.seed)))
+        self._wait_tokens([MONITOR_NODE])
         for r in self.mission.robots:
             self._spawn(r.id, "agent", muster_argv(
                 "agent", "--id", r.id, "--mission", mission_file, "--connect", endpoint,
