@@ -265,7 +265,7 @@ class DecisionCore:
             return
         dec = self.strategy.bid(oa, self.now)
         if dec.bids and self.round is not None and self.round.task != oa.task:
-            if not self._grr_prefers(oa.task, self.round.task):
+            if not self._grr_prefers(oa, self.round):
                 dec = replace(dec, role=-1, reason="busy")
             else:
                 self._cancel_round()
@@ -325,9 +325,15 @@ class DecisionCore:
             return True
         return False
 
-    def _grr_prefers(self, other: str, mine: str) -> bool:
-        """Greatest Resource Requirement first between auctions for different tasks."""
-        return self._reqno(other) > self._reqno(mine)
+    def _grr_prefers(self, other: OpenAuction, mine: Round) -> bool:
+        """Greatest Resource Requirement first between auctions for different tasks; between
+        equal requirements the auction order (cost, then auctioneer id) decides, so that two
+        auctioneers who each need the other never both hold out."""
+        a, b = self._reqno(other.task), self._reqno(mine.task)
+        if a != b:
+            return a > b
+        own = self.b.auctions.get(mine.task, {}).get(mine.auction_id)
+        return own is not None and other.order < own.order
 
     # ================================================================== auctions (auctioneer)
     def _open(self, task_id: str, recruit_for: Coalition | None = None) -> None:
@@ -424,6 +430,10 @@ class DecisionCore:
             if grown.state == "short" and grown.complete(self._required(aw.task)):
                 grown.move("assembling", self.now)
             c = grown
+            if self.me in c.members and self.me in c.ready and c.auction_id in self.controllers:
+                # The newcomers could not hear our earlier ready: say it again for them.
+                self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me],
+                                ready=True))
         elif aw.coalition and self.b.known_coalition(aw.coalition):
             return  # completes a coalition that is gone already
         else:

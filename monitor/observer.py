@@ -182,13 +182,14 @@ class Observer:
         c = self.coalitions.get(lv.auction_id)
         if c is None or c.closed:
             return
-        closes = (lv.reason in DISBANDING and sender == c.leader) or c.members <= {sender}
+        # Only a coalition's leader disbands it, but the leadership passes on when the leader
+        # dies (to the lowest id left), so a disbanding leave from any member ends it.
+        closes = lv.reason in DISBANDING or c.members <= {sender}
         executing = c.executing
         self._emit(t, "leave", task=lv.task, auction_id=lv.auction_id, robot=sender,
                    reason=lv.reason)
         if closes and executing:
-            why = f"coalition {lv.reason}" if sender == c.leader and lv.reason in DISBANDING \
-                else "coalition empty"
+            why = f"coalition {lv.reason}" if lv.reason in DISBANDING else "coalition empty"
             self._emit(t, "task_interrupted", task=c.task, auction_id=c.auction_id,
                        robots=sorted(c.members), reason=why)
 
@@ -250,7 +251,7 @@ class Observer:
         if c is None or c.closed:
             return
         robot = rec["robot"]
-        if rec.get("reason") in DISBANDING and robot == c.leader:
+        if rec.get("reason") in DISBANDING:
             c.closed = True
             if c.task not in self.achieved:
                 self.freed.setdefault(c.task, t)

@@ -39,6 +39,7 @@ FrameHook = Callable[[WorldSim], None]
 class RuntimeStats:
     commands: int = 0
     refused: int = 0
+    stale: int = 0  # commands older than one already applied (late or duplicated copies)
     faults: int = 0
     states: int = 0
     events: int = 0
@@ -69,6 +70,7 @@ class WorldRuntime:
         self._next_state = 0.0
         self._next_frame = 0.0
         self._subs: list = []
+        self._last_cmd: dict[str, tuple[float, int]] = {}  # sender -> newest (sim time, seq)
 
     # ------------------------------------------------------------------ wiring
 
@@ -86,6 +88,14 @@ class WorldRuntime:
         body = env.body
         if not isinstance(body, Command):
             return
+        # Each command replaces the previous one, so a late or repeated copy of an older
+        # command must not undo a newer one: apply only what is newer from that sender, by
+        # (send time, sequence) so that a restarted agent, counting from 1 again, still is.
+        order = (env.sim_time, env.seq)
+        if order <= self._last_cmd.get(env.sender, (-1.0, -1)):
+            self.stats.stale += 1
+            return
+        self._last_cmd[env.sender] = order
         self.stats.commands += 1
         if not self.sim.apply(body):
             self.stats.refused += 1

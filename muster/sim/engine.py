@@ -93,6 +93,7 @@ class Simulation:
         self._task_subs: dict[str, dict[tuple[str, str], object]] = {}
         self._pending: dict[str, list] = {}
         self._seen = SeenFilter()
+        self._last_cmd: dict[str, tuple[float, int]] = {}
         self._seq = itertools.count()
         self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
         self.killed: list[dict] = []
@@ -158,7 +159,10 @@ class Simulation:
         return n
 
     def _on_command(self, key: str, env: Envelope) -> None:
-        if isinstance(env.body, Command):
+        # As the world process does: a late or duplicated older command never undoes a newer.
+        order = (env.sim_time, env.seq)
+        if isinstance(env.body, Command) and order > self._last_cmd.get(env.sender, (-1.0, -1)):
+            self._last_cmd[env.sender] = order
             self.world.apply(env.body)
 
     def _on_observed(self, key: str, env: Envelope) -> None:

@@ -91,14 +91,25 @@ def test_greatest_resource_requirement_first_between_different_tasks():
     core, first = started_core(m, "r1", strategy="greedy")
     own = [a for a in bodies(first, Auction) if not a.cancel]
     assert [a.task for a in own] == ["a"]  # nearest (all equal): lowest task id
-    # an auction for a task needing as many robots does not pull r1 away from its own ...
-    out = core.handle(PeerMessage(0.0, "r3", _auction("c", "c.r3.1", cost=0.0)))
+    # an auction for a task needing as many robots, and ordered after r1's own (costlier),
+    # does not pull r1 away from its own ...
+    out = core.handle(PeerMessage(0.0, "r3", _auction("c", "c.r3.1", cost=own[0].cost + 1)))
     assert [nb.reason for nb in bodies(out, NoBid)] == ["busy"]
     # ... one needing more robots does (Greatest Resource Requirement first)
     roles3 = (Role(caps=("x",), count=3),)
     out = core.handle(PeerMessage(0.0, "r3", _auction("b", "b.r3.1", cost=0.0, roles=roles3)))
     assert [a.auction_id for a in bodies(out, Auction) if a.cancel] == [own[0].auction_id]
     assert [bd.auction_id for bd in bodies(out, Bid)] == ["b.r3.1"]
+
+
+def test_equal_requirements_yield_to_the_auction_order_so_nobody_holds_out():
+    m = dwell_mission(task("a", "x", 2, 3) + task("c", "x", 2, 3), fleet="a = 3")
+    core, first = started_core(m, "r1", strategy="greedy")
+    own = [a for a in bodies(first, Auction) if not a.cancel][0]
+    cheaper = _auction("c", "c.r3.1", cost=own.cost - 1.0)
+    out = core.handle(PeerMessage(0.0, "r3", cheaper))
+    assert [a.auction_id for a in bodies(out, Auction) if a.cancel] == [own.auction_id]
+    assert [bd.auction_id for bd in bodies(out, Bid)] == ["c.r3.1"]
 
 
 def test_a_call_decided_on_newer_world_facts_waits_for_them():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from missions.model import Box, Rect, Task, Zone
+from protocol.codec import encode, make_envelope
 from protocol.memory_bus import MemoryNetwork
 from protocol.messages import Command, Fault, Snapshot, TaskEvent, WorldState
 from tests.world.builders import PUSHER, mission, role
@@ -119,3 +120,27 @@ def test_a_host_too_slow_drops_the_backlog_and_reports_its_real_speed():
     mon.poll()
     last = got["state"][-1].body
     assert last.speed < 20.0
+
+
+def test_a_late_copy_of_an_older_command_does_not_undo_a_newer_one():
+    net, rt, r1, mon, got = setup()
+    net.flush()
+    rt.bus.poll()
+    goto = Command(robot="r1", kind="goto", x=4.0, y=2.0)
+    r1.publish(Command(robot="r1", kind="stop"), sim_time=1.0)
+    r1.publish(goto, sim_time=2.0)
+    net.flush()
+    rt.bus.poll()
+    assert rt.stats.commands == 2
+    # the network delivers the first command again, after the second
+    key = mon.keys.cmd("r1")
+
+    net.inject(key, encode(make_envelope("r1", 1, Command(robot="r1", kind="stop"), 1.0)))
+    net.flush()
+    rt.bus.poll()
+    assert rt.stats.stale == 1 and rt.stats.commands == 2
+    # a restarted agent counts from 1 again, but later: obeyed
+    net.inject(key, encode(make_envelope("r1", 1, Command(robot="r1", kind="stop"), 3.0)))
+    net.flush()
+    rt.bus.poll()
+    assert rt.stats.commands == 3
