@@ -33,8 +33,8 @@ def agent(
     """Run one robot: its decision core fed from the bus, its body driven through cmd/<id>.
 
     Declares its liveliness token once subscribed (AGENT_LISTENING), starts its core at the
-    world's first state and prints AGENT_READY; exits 0 on SIGTERM or Ctrl-C. Exit 2 for bad input (unknown robot,
-    bad mission, no router, no world within --world-timeout). Example:
+    world's first state and prints AGENT_READY; exits 0 on SIGTERM or Ctrl-C. Exit 2 for bad
+    input (unknown robot, bad mission, no router, no world within --world-timeout). Example:
 
         muster agent --id r1 --mission missions/smoke.toml --connect tcp/127.0.0.1:7447
     """

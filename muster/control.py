@@ -115,7 +115,8 @@ def _publish_faults(bus: "ZenohBus", faults: list[Fault]) -> None:
             bus.publish(fault)
 
 
-def _wait_token(bus: "ZenohBus", seen: set[str], name: str, pid: int, timeout: float, log: Path) -> None:
+def _wait_token(bus: "ZenohBus", seen: set[str], name: str, pid: int, timeout: float,
+                log: Path) -> None:
     """Wait (bounded) for `name`'s liveliness token, watching that the process stays alive."""
     deadline = time.monotonic() + timeout
     while name not in seen:

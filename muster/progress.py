@@ -73,6 +73,11 @@ class LiveView:
         self.live = Live(console=self.console, refresh_per_second=4, transient=False,
                          auto_refresh=False)
         self._next = 0.0
+        now = time.time()
+        for node in sorted(watch.alive):  # who came up before the view did
+            state.on_liveliness(node, True, now)
+        if watch.world_state is not None:
+            state.on_message(watch.world_state_env, now)
         watch.on_message.append(lambda t, key, env: state.on_message(env, time.time()))
         watch.on_liveness.append(lambda t, node, up: state.on_liveliness(node, up, time.time()))
 

@@ -57,6 +57,7 @@ class RunWatch:
     awards: list[AwardSeen] = field(default_factory=list)
     status: dict[str, Status] = field(default_factory=dict)
     world_state: WorldState | None = None
+    world_state_env: Envelope | None = None
     on_message: list[MessageListener] = field(default_factory=list)
     on_liveness: list[LivenessListener] = field(default_factory=list)
     news: list[str] = field(default_factory=list)  # tasks achieved since the last look
@@ -111,7 +112,7 @@ class RunWatch:
         ws = env.body
         if isinstance(ws, WorldState):
             self.clock.observe(ws.time, ws.speed, self._mono_wall())
-            self.world_state = ws
+            self.world_state, self.world_state_env = ws, env
             for fn in self.on_message:
                 fn(self.now(), key, env)
 

@@ -7,7 +7,6 @@ import signal
 import pytest
 
 from protocol.messages import Snapshot, Status
-from protocol.zenoh_bus import ZenohBus
 from tests.integration.uprun import Observer
 
 pytestmark = [pytest.mark.zenoh, pytest.mark.timeout(120)]

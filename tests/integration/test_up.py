@@ -17,8 +17,8 @@ import pytest
 
 from monitor.invariants import check
 
-from tests.integration.uprun import (MISSIONS, Observer, assert_all_gone, finish, mission_of, muster,
-                    start_up)
+from tests.integration.uprun import (MISSIONS, Observer, assert_all_gone, finish, mission_of,
+                                    muster, start_up)
 
 pytestmark = [pytest.mark.zenoh, pytest.mark.timeout(180)]
 
