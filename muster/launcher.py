@@ -262,6 +262,7 @@ class Launcher:
                 if w.complete:
                     self.wall_end = time.monotonic()
                     self.progress.update()
+                    self._await_monitor_end()
                     return "achieved"
                 if self.interrupted:
                     return "interrupted"
@@ -325,6 +326,28 @@ class Launcher:
                                   f"{(aw.wall - k.wall) * 1e3:.0f} ms after the kill")
                         break
 
+    def _await_monitor_end(self, timeout: float = 5.0) -> None:
+        """Give a live monitor the time to hear the last task events and write its run_end
+        (it writes it itself once it counts every task achieved), so its log ends complete;
+        bounded, and skipped when no monitor runs."""
+        assert self.bus is not None
+        if MONITOR_NODE not in (self.watch.alive if self.watch else set()):
+            return
+        deadline = time.monotonic() + timeout
+        offset = 0
+        while time.monotonic() < deadline:
+            try:
+                with open(self.rd.events, "rb") as fh:
+                    fh.seek(offset)
+                    chunk = fh.read()
+            except FileNotFoundError:
+                chunk = b""
+            cut = chunk.rfind(b"\n") + 1
+            if any(_is_run_end(line) for line in chunk[:cut].splitlines()):
+                return
+            offset += cut
+            self.bus.poll(timeout=0.1)
+
     # ------------------------------------------------------------------ stop and summary
 
     def _stop_everything(self) -> None:
@@ -367,7 +390,8 @@ class Launcher:
         summary = run_summary(events, self.mission, strategy=self.req.strategy,
                               seed=self.req.seed, achieved=achieved, wall_seconds=wall,
                               messages=w.observer.messages if w else {}, kills=self.kills,
-                              processes=list(table.processes.values()) if table else [])
+                              processes=list(table.processes.values()) if table else [],
+                              started=w.started if w else None)
         summary["reason"] = reason
         summary["run_dir"] = str(self.rd.path)
         text = json.dumps(summary, indent=2) + "\n"
@@ -376,6 +400,14 @@ class Launcher:
             Path(self.req.json_file).parent.mkdir(parents=True, exist_ok=True)
             Path(self.req.json_file).write_text(text, encoding="utf-8")
         return UpOutcome(bool(summary["achieved"]), reason, summary, self.rd.path)
+
+
+def _is_run_end(line: bytes) -> bool:
+    try:
+        rec = json.loads(line)
+    except ValueError:
+        return False
+    return isinstance(rec, dict) and rec.get("kind") == "run_end"
 
 
 def _pid() -> int:

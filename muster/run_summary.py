@@ -99,8 +99,11 @@ def reassign_from_log(events: list[Event], kill: KillRecord) -> float | None:
 def run_summary(events: list[Event], mission: Mission, *, strategy: str, seed: int,
                 achieved: dict[str, float], wall_seconds: float,
                 messages: Mapping[str, int], kills: list[KillRecord],
-                processes: list[ProcInfo]) -> dict[str, Any]:
-    """The final summary: the event log's reading overridden by the launcher's own facts."""
+                processes: list[ProcInfo],
+                started: Mapping[str, tuple[float, tuple[str, ...]]] | None = None
+                ) -> dict[str, Any]:
+    """The final summary: the event log's reading overridden by the launcher's own facts
+    (`started`: the world's first report of work per task, for what the log missed)."""
     s = base_summary(events, mission)
     s.update(mission=mission.id, strategy=strategy, robots=len(mission.robots), seed=seed)
     s["achieved"] = len(achieved) == len(mission.tasks)
@@ -111,6 +114,12 @@ def run_summary(events: list[Event], mission: Mission, *, strategy: str, seed: i
         task = by_id.get(tid)
         if task is not None:
             task["state"], task["end"] = "achieved", round(t_end, 6)
+    for tid, (t_start, robots) in (started or {}).items():  # the monitor was down then
+        task = by_id.get(tid)
+        if task is not None and task.get("start") is None:
+            task["start"] = round(t_start, 6)
+        if task is not None and not task.get("coalition"):
+            task["coalition"] = list(robots)
     if not s.get("messages"):
         s["messages"] = dict(sorted(messages.items()))
         s["messages_total"] = sum(messages.values())

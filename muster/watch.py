@@ -54,6 +54,7 @@ class RunWatch:
     first_alive: dict[str, float] = field(default_factory=dict)  # node -> wall
     losses: dict[str, list[float]] = field(default_factory=dict)  # node -> walls of its losses
     achieved: dict[str, float] = field(default_factory=dict)  # task -> world sim time
+    started: dict[str, tuple[float, tuple[str, ...]]] = field(default_factory=dict)  # first
     awards: list[AwardSeen] = field(default_factory=list)
     status: dict[str, Status] = field(default_factory=dict)
     world_state: WorldState | None = None
@@ -119,8 +120,11 @@ class RunWatch:
     def _on_message(self, key: str, env: Envelope) -> None:
         body, now = env.body, self.now()
         self.observer.on_message(now, env.sender, body)
-        if isinstance(body, TaskEvent) and body.state == "achieved":
-            self._achieve(body.task, env.sim_time)
+        if isinstance(body, TaskEvent) and body.state in ("started", "progress", "achieved"):
+            if body.robots:  # the world's first report of work on it, and who did it
+                self.started.setdefault(body.task, (env.sim_time, tuple(sorted(body.robots))))
+            if body.state == "achieved":
+                self._achieve(body.task, env.sim_time)
         elif isinstance(body, Award):
             self.awards.append(AwardSeen(self.wall(), now, body.task, body.auction_id,
                                          tuple(m.robot for m in body.members)))

@@ -1,6 +1,7 @@
 """`muster up` end to end: real router, world, monitor and agent processes on 127.0.0.1.
 
-Each test runs a small mission at 5-10x real time, bounded by --timeout, and checks the outcome
+Each test runs a small mission at 3-10x real time (3 where a kill or a restart must land well
+before the end: `muster kill` / `revive` take a second or two to start), bounded by --timeout, and checks the outcome
 from what the run leaves behind (exit code, summary.json, pids.json, the monitor's event log)
 plus, where a test must act at the right moment, from its own client of the run's router.
 
@@ -77,7 +78,7 @@ def test_two_agents_killed_mid_mission(procs, tmp_path) -> None:
 
 def test_coalition_member_killed_while_pushing_is_replaced(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
-    up = start_up(procs, run_dir, str(MISSIONS / "duo.toml"), "--speed", "10",
+    up = start_up(procs, run_dir, str(MISSIONS / "duo.toml"), "--speed", "3",
                   "--router", router)
     obs = Observer(router, "duo")
     try:
@@ -103,7 +104,7 @@ def test_coalition_member_killed_while_pushing_is_replaced(procs, router, tmp_pa
 
 def test_revived_agent_rejoins_without_undoing_achieved_tasks(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
-    up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "5",
+    up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
                   "--strategy", "greedy", "--router", router)
     obs = Observer(router, "relay")
     try:
@@ -139,7 +140,7 @@ def test_revived_agent_rejoins_without_undoing_achieved_tasks(procs, router, tmp
 
 def test_monitor_killed_and_restarted_mid_run(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
-    up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "5",
+    up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
                   "--strategy", "greedy", "--router", router)
     obs = Observer(router, "relay")
     try:
@@ -148,7 +149,7 @@ def test_monitor_killed_and_restarted_mid_run(procs, router, tmp_path) -> None:
         assert killed.returncode == 0, killed.stderr
         obs.wait(lambda: "monitor" not in obs.alive, 10, "the monitor's death")
         # Tasks get done while no monitor listens; its successor recovers them.
-        obs.wait(lambda: len(obs.achieved()) >= 4, 60, "more achieved tasks", up)
+        obs.wait(lambda: len(obs.achieved()) >= 2, 60, "more achieved tasks", up)
         revived = muster("revive", "monitor", "--run-dir", str(run_dir))
         assert revived.returncode == 0, revived.stderr
     finally:

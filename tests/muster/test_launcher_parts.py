@@ -72,9 +72,13 @@ def test_summary_from_events_and_the_launchers_own_facts() -> None:
     achieved = {t.id: 4.9 + i for i, t in enumerate(SMOKE.tasks)}
     s = run_summary(log.events, SMOKE, strategy="dptss", seed=3, achieved=achieved,
                     wall_seconds=12.5, messages={"status": 4, "bid": 1}, kills=[kill, pending],
-                    processes=[info("r1", 11), info("world", 12, "world")])
+                    processes=[info("r1", 11), info("world", 12, "world")],
+                    started={"carry-can": (2.5, ("r2",)), "push-box": (0.5, ("r9",))})
     assert s["achieved"] is True and s["makespan"] == 7.9 and s["seed"] == 3
     assert [t["end"] for t in s["tasks"]] == [4.9, 5.9, 6.9, 7.9]  # the world's stamps
+    carry = s["tasks"][1]  # no task_started in the log: the world's first report fills in
+    assert (carry["start"], carry["coalition"]) == (2.5, ["r2"])
+    assert s["tasks"][0]["start"] == 1.0 and s["tasks"][0]["coalition"] == ["r1"]  # the log's
     assert s["processes"] == [{"name": "r1", "role": "agent", "pid": 11, "revived": 0},
                               {"name": "world", "role": "world", "pid": 12, "revived": 0}]
     (k,) = s["killed"]
