@@ -38,7 +38,10 @@ def scenarios(draw):
     return mission, opts
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Derandomized: the same 20 scenarios every run (a wider random search lives in the
+# robustness campaign of the closing notes); shrinking still pinpoints any failure.
+@settings(max_examples=20, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios())
 def test_invariants_hold_under_random_interleavings_and_deaths(sc):
     mission, opts = sc

@@ -106,7 +106,9 @@ def test_router_loss_is_told_apart_from_deaths_and_the_bus_reconnects(procs):
         router.child.kill()
         assert router.child.wait(5) == -signal.SIGKILL
         assert pump(mon, lambda: ("r1", False) in events)
-        assert not mon.router_connected()  # so r1 is not known dead: the router is gone
+        # so r1 is not known dead: the router is gone (the transport closes within moments of
+        # the tokens' loss; wait for it rather than race it)
+        assert pump(mon, lambda: not mon.router_connected())
         # A router restarted on the same endpoint: clients reconnect and tokens come back.
         start_router(procs, router.endpoint)
         assert pump(mon, lambda: events[-1] == ("r1", True), timeout=10.0)
