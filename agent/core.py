@@ -119,8 +119,23 @@ class DecisionCore:
                 self._on_peer_lost(ev.node)
             case Tick():
                 pass
-        # Bids for other robots' rounds, statuses and the like change nothing we decide on.
-        return not isinstance(ev, PeerMessage) or before != (self.b.version, self._local)
+        if isinstance(ev, (PeerMessage, WorldTask)):
+            if before == (self.b.version, self._local):
+                return False  # bids for others' rounds, statuses...: nothing we decide on
+            if before[1] == self._local and self._committed_elsewhere(ev):
+                return False  # others' tasks changed, but we are busy with ours
+        return True
+
+    def _committed_elsewhere(self, ev: PeerMessage | WorldTask) -> bool:
+        """Busy with a coalition (no round, bid or wait of our own) and `ev` is about another
+        task: nothing in it can change what we do before our task ends."""
+        if self.round is not None or self.pending is not None or self.waiting is not None:
+            return False
+        mine = self._my_coalitions()
+        if not mine:
+            return False
+        task = ev.event.task if isinstance(ev, WorldTask) else getattr(ev.body, "task", None)
+        return task is not None and all(c.task != task for c in mine)
 
     def _emit(self, body: Body) -> None:
         self._out.append(Publish(body))
@@ -260,10 +275,14 @@ class DecisionCore:
 
     def _respond(self, oa: OpenAuction) -> None:
         win = self.b.winning_auction(oa.task)
+        quiet = self._settled_in_coalition()
         if win is not None and win.auction_id != oa.auction_id:
-            self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason="withdrawn"))
+            if not quiet:
+                self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason="withdrawn"))
             return
         dec = self.strategy.bid(oa, self.now)
+        if quiet and not dec.bids:
+            return  # the auctioneer knows we are committed and does not wait for us
         if dec.bids and self.round is not None and self.round.task != oa.task:
             if not self._grr_prefers(oa, self.round):
                 dec = replace(dec, role=-1, reason="busy")
@@ -279,6 +298,13 @@ class DecisionCore:
                             max(oa.deadline, self.now) + self.config.award_timeout)
         else:
             self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason=dec.reason or "other"))
+
+    def _settled_in_coalition(self) -> bool:
+        """In a coalition formed long enough ago that every auctioneer knows it (so none
+        waits for our answer): refusals can stay unsaid."""
+        mine = self._my_coalitions()
+        return bool(mine) and all(self.now - c.formed_at >= self.config.quiet_after
+                                  for c in mine)
 
     def _listen(self, family: str, task: str, on: bool) -> None:
         key = (family, task)
@@ -364,7 +390,7 @@ class DecisionCore:
         self.b.add_auction(a, self.me, self.now)
         self.cls.touch(task_id)
         members = set(recruit_for.members) if recruit_for else set()
-        expected = suitable_robots(self.mission, roles, self.b.alive) - {self.me} - members
+        expected = self.strategy.expected_bidders(task_id, roles, self.now) - members
         self.round = Round(task_id, aid, roles, role_map, deadline, expected,
                            recruit=recruit_for is not None)
         if can_fill and recruit_for is None:

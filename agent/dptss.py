@@ -57,6 +57,7 @@ class Dptss(Strategy):
         self.replans = 0
         self._assign_key: tuple | None = None
         self._holds_key: tuple | None = None
+        self._idle_since: dict[str, float] = {}  # active tasks nobody took, since when
         self._assign: Assignment | None = None
 
     # ------------------------------------------------------------------ the rough schedule
@@ -85,8 +86,11 @@ class Dptss(Strategy):
 
     def _deviation(self, now: float) -> float | None:
         """When reality departed from the plan by more than the tolerance, or None."""
-        b, p, tol = self.view.beliefs, self.plan, self.view.config.plan_tolerance
+        b, p = self.view.beliefs, self.plan
         assert p is not None
+        # With travel, the plan's times are estimates of driving too: allow them more slack.
+        tol = self.view.config.plan_tolerance if p.mode == "pool" else \
+            self.view.config.travel_tolerance
         if p.alive != frozenset(b.alive):
             return now
         for tid, end in self.plan_fixed.items():
@@ -177,11 +181,43 @@ class Dptss(Strategy):
         v = self.view
         mine = self.assignment(now).task_of(v.me)
         if mine is None:
-            return None
+            return self._unstick(now)
         tid, _ = mine
         if not self._capacity_allows(tid, critical_list(v.beliefs, v.classifier)):
             return None
         return Selection(tid, lead=self.assignment(now).lead_of(tid) == v.me)
+
+    def _unstick(self, now: float) -> Selection | None:
+        """Liveness when plans disagree (robots that heard the world at different moments can
+        each assign a task to another): an active task nobody has touched for `stall_grace`
+        seconds is led by the free suitable robot that can start it soonest, in this robot's
+        view (ties to the lower id), as a rough schedule without look-ahead would do."""
+        v, b = self.view, self.view.beliefs
+        active = [t for t in v.classifier.of("active")]
+        idle = self._idle_since
+        for t in list(idle):
+            if t not in active:
+                del idle[t]
+        for t in active:
+            idle.setdefault(t, now)
+        stuck = [t for t in active if now - idle[t] >= v.config.stall_grace]
+        if not stuck:
+            return None
+        plan = self.current_plan(now)
+        tid = min(stuck, key=lambda t: (plan.rank(t), t))
+        task = b.tasks[tid].task
+        free = b.free_robots()
+        m = v.mission
+
+        def soonest(r: str) -> tuple[float, str]:
+            pos = v.body.pos if r == v.me else b.peers[r].pos
+            rt = m.robot_type(r)
+            return (round(task_cost(m, rt, pos, now, now, task), 6), robot_sort_key(r))
+
+        able = [r for r in free if any(m.robot_type(r).has_all(ro.caps) for ro in task.roles)]
+        if v.me not in able:
+            return None
+        return Selection(tid, lead=min(able, key=soonest) == v.me)
 
     def _capacity_allows(self, tid: str, critical: list[tuple[str, float]]) -> bool:
         """Algorithm 2: keep the battery needed by this robot's critical tasks in reserve."""
@@ -230,11 +266,14 @@ class Dptss(Strategy):
     def wakeups(self, now: float) -> list[float]:
         if self.plan is None:
             return []
+        grace = self.view.config.stall_grace
+        stall = [t + grace for t in self._idle_since.values() if t + grace > now]
         out = [pt.start for pt in self.plan.tasks.values() if pt.start > now + DUE_EPS]
         out += [pt.finish + self.view.config.plan_tolerance * 1.01
                 for pt in self.plan.tasks.values() if pt.finish > now]
         out += [e + self.view.config.plan_tolerance * 1.01 for e in self.plan_fixed.values()
                 if e > now]
+        out += stall
         return [min(out)] if out else []
 
 

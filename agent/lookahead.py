@@ -17,6 +17,7 @@ believe the same things compute the same schedule. Results are memoised on those
 from __future__ import annotations
 
 import hashlib
+import math
 import random
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -281,12 +282,13 @@ def _list_schedule(m: Mission, b: Beliefs, tasks: dict[str, Task], order: list[s
     slots = {r: _Slot(s.robot, s.free_at, s.pos) for r, s in base.items()}
     finish: dict[str, float] = {}
     planned: dict[str, PlannedTask] = {}
+    capable = _Capable(m, tuple(slots))
     for tid in order:
         task = tasks[tid]
         es = t0 if task.window is None else max(t0, task.window[0])
         for d in task.deps:
             es = max(es, finish.get(d, fixed_end.get(d, t0)))
-        chosen = _choose_members(m, b, task, slots)
+        chosen = _choose_members(m, b, task, slots, capable)
         if chosen is None:
             continue
         start = max([es] + [a for _, a in chosen])
@@ -301,26 +303,45 @@ def _list_schedule(m: Mission, b: Beliefs, tasks: dict[str, Task], order: list[s
     return planned
 
 
-def _choose_members(m: Mission, b: Beliefs, task: Task,
-                    slots: dict[str, _Slot]) -> list[tuple[str, float]] | None:
+class _Capable:
+    """Which of the robots can fill a role (by its capabilities), computed once per plan."""
+
+    def __init__(self, m: Mission, robots: tuple[str, ...]):
+        self.m, self.robots = m, robots
+        self.speed = {r: max(m.robot_type(r).speed, 1e-6) for r in robots}
+        self._by_caps: dict[tuple[str, ...], tuple[str, ...]] = {}
+
+    def of(self, caps: tuple[str, ...]) -> tuple[str, ...]:
+        got = self._by_caps.get(caps)
+        if got is None:
+            got = self._by_caps[caps] = tuple(r for r in self.robots
+                                              if self.m.robot_type(r).has_all(caps))
+        return got
+
+
+def _choose_members(m: Mission, b: Beliefs, task: Task, slots: dict[str, _Slot],
+                    capable: _Capable) -> list[tuple[str, float]] | None:
     """Per role (scarcest first), the robots that can be at the task's start soonest."""
-    start_pos = m.task_start(task)
-    arrival = {}
-    for r, s in slots.items():
-        rt = m.robot_type(r)
-        penalty = 1e3 if r in b.tasks[task.id].penalized else 0.0
-        arrival[r] = s.free_at + travel_time(m, rt, s.pos, start_pos) + penalty
-    roles = sorted(range(len(task.roles)), key=lambda i: sum(
-        m.robot_type(r).has_all(task.roles[i].caps) for r in slots))
+    sx, sy = m.task_start(task)
+    penalized = b.tasks[task.id].penalized
+    zero = m.zero_travel
+    roles = sorted(range(len(task.roles)), key=lambda i: len(capable.of(task.roles[i].caps)))
     used: set[str] = set()
     chosen: list[tuple[str, float]] = []
     for i in roles:
         role = task.roles[i]
-        cands = sorted((r for r in slots if r not in used and m.robot_type(r).has_all(role.caps)),
-                       key=lambda r: (arrival[r], robot_sort_key(r)))
+        cands = []
+        for r in capable.of(role.caps):
+            if r in used:
+                continue
+            s = slots[r]
+            travel = 0.0 if zero else math.hypot(s.pos[0] - sx, s.pos[1] - sy) / capable.speed[r]
+            arrive = s.free_at + travel + (1e3 if r in penalized else 0.0)
+            cands.append((arrive, robot_sort_key(r), r))
         if len(cands) < role.count:
             return None
-        for r in cands[:role.count]:
+        cands.sort()
+        for arrive, _, r in cands[:role.count]:
             used.add(r)
-            chosen.append((r, arrival[r]))
+            chosen.append((r, arrive))
     return chosen

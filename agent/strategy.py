@@ -38,6 +38,7 @@ class BidDecision:
 class CoreConfig:
     auction_timeout: float = 1.0  # s: a round closes at this deadline if not everyone answered
     award_timeout: float = 2.0  # s: a bidder forgets its bid if no award came by then
+    quiet_after: float = 0.5  # s in a coalition after which a robot stops answering no-bids
     lead_grace: float = 0.5  # s: a non-lead waits this long for the lead's auction
     retry_backoff: float = 0.1  # s: after a round that could not fill its roles ...
     retry_period: float = 2.0  # s: ... retried sooner only if beliefs changed meanwhile
@@ -47,6 +48,8 @@ class CoreConfig:
     initial_passes: int = 400  # look-ahead improvement passes for the first plan
     repair_passes: int = 8  # ... and for a re-plan after reality departed from the plan
     plan_tolerance: float = 0.25  # s: deviation from the plan that triggers a re-plan
+    travel_tolerance: float = 2.0  # s: the same where plans include travel estimates
+    stall_grace: float = 1.5  # s: an active task untouched this long is led by whoever is best
     low_battery: float = 0.15  # fraction of capacity under which a robot goes to charge
 
 
@@ -88,6 +91,17 @@ class Strategy(abc.ABC):
     def wakeups(self, now: float) -> list[float]:
         """Future times at which the strategy wants to decide again."""
         return []
+
+    def expected_bidders(self, task: str, roles: tuple, now: float) -> set[str]:
+        """Whose answer an auctioneer waits for: the suitable robots alive that are not in a
+        coalition already (those answer only when they want the task, and a round does not
+        wait for them)."""
+        from .auction import suitable_robots
+
+        b = self.view.beliefs
+        busy = b.busy_robots()
+        return {r for r in suitable_robots(self.view.mission, roles, b.alive)
+                if r not in busy and r != self.view.me}
 
     def note_selected(self, task: str, now: float) -> None:
         """The core acted on a selection (opened an auction / waits for the lead)."""

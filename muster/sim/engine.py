@@ -30,6 +30,7 @@ from .world import SimWorld
 
 OBSERVER_NODE = "observer"
 MAX_TURNS_PER_INSTANT = 10_000  # a bug detector: real exchanges settle in a few turns
+SETTLE = 1.0  # sim s after the end during which messages in flight are still delivered
 
 
 class Livelock(RuntimeError):
@@ -93,6 +94,9 @@ class Simulation:
         self._task_subs: dict[str, dict[tuple[str, str], object]] = {}
         self._pending: dict[str, list] = {}
         self._seen = SeenFilter()
+        self.core_seconds = 0.0  # wall time spent inside the decision cores
+        self._dead_decisions = 0
+        self.core_events = 0
         self._last_cmd: dict[str, tuple[float, int]] = {}
         self._seq = itertools.count()
         self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
@@ -154,7 +158,11 @@ class Simulation:
             for robot, events in batch.items():
                 core = self.cores.get(robot)
                 if core is not None:
-                    self._act(robot, core.handle_many(events))
+                    t0 = time.perf_counter()
+                    actions = core.handle_many(events)
+                    self.core_seconds += time.perf_counter() - t0
+                    self.core_events += len(events)
+                    self._act(robot, actions)
                     n += len(events)
         return n
 
@@ -201,11 +209,12 @@ class Simulation:
             t = self._next_time()
             if t is None or t > self.o.max_time:
                 break
-            self.net.deliver_due(t)
-            self.world.advance(t)
-            self._fire_kills(t)
-            self._fire_timers(t)
-            self._pump()
+            self._step(t)
+        # Let what is still in flight land (the last achievement reaching the observer), so
+        # the event log tells the whole story; nothing new starts.
+        settle_until = self.net.now + SETTLE
+        while (t := self.net.next_delivery_time()) is not None and t <= settle_until:
+            self._step(t)
         makespan = max(self._achieved_at.values(), default=0.0)
         achieved = len(self._achieved_at) == n_tasks
         self.observer.flush_messages(self.net.now)
@@ -213,6 +222,13 @@ class Simulation:
                      reason="achieved" if achieved else "stalled or timed out")
         self.log.close()
         return self._result(achieved, makespan, time.perf_counter() - wall0)
+
+    def _step(self, t: float) -> None:
+        self.net.deliver_due(t)
+        self.world.advance(t)
+        self._fire_kills(t)
+        self._fire_timers(t)
+        self._pump()
 
     def _next_time(self) -> float | None:
         cands = [self.net.next_delivery_time(), self.world.next_time()]
@@ -266,7 +282,11 @@ class Simulation:
             _, _, robot = heapq.heappop(self._timers)
             core = self.cores.get(robot)
             if core is not None:
-                self._act(robot, core.handle(Tick(t)))
+                t0 = time.perf_counter()
+                actions = core.handle(Tick(t))
+                self.core_seconds += time.perf_counter() - t0
+                self.core_events += 1
+                self._act(robot, actions)
 
     def _fire_kills(self, t: float) -> None:
         while self._kills and self._kills[0][0] <= t + 1e-12:
@@ -275,6 +295,7 @@ class Simulation:
                 continue
             self.observer.killed(t, robot)
             self.killed.append({"robot": robot, "at": t})
+            self._dead_decisions += self.cores[robot].decisions
             del self.cores[robot]
             self.net.kill(robot)
             self.world.kill(robot)
@@ -286,7 +307,8 @@ class Simulation:
         s = summarize(self.log.events, self.m)
         s.update(achieved=achieved, makespan=makespan, wall_seconds=wall)
         return SimResult(**s, events=self.log.events,
-                         decisions=sum(c.decisions for c in self.cores.values()),
+                         decisions=self._dead_decisions + sum(c.decisions
+                                                              for c in self.cores.values()),
                          path_length={r: round(d, 3) for r, d in self.world.distance.items()})
 
 
