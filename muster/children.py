@@ -10,6 +10,7 @@ a readiness line (ROUTER_READY, AGENT_LISTENING) without sleeping. Children star
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 import signal
@@ -118,6 +119,20 @@ class Child:
                 self._cond.notify_all()
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: ask Linux for SIGTERM when the launcher dies, so that even a
+    SIGKILLed launcher leaves no orphans (its children stop as on a normal shutdown). Only a
+    system call: safe between fork and exec."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the launcher's own cleanup still applies
+        pass
+
+
+PR_SET_PDEATHSIG = 1
+
+
 def spawn(name: str, role: str, argv: Iterable[str], log: Path, *,
           cwd: str | os.PathLike | None = None) -> Child:
     """Start `argv` in its own process group; its output goes to `log` (appended) and is kept.
@@ -129,7 +144,7 @@ def spawn(name: str, role: str, argv: Iterable[str], log: Path, *,
     env = {**os.environ, **CHILD_ENV}
     popen = subprocess.Popen(list(argv), stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True, bufsize=1, env=env,
-                             cwd=cwd, start_new_session=True)
+                             cwd=cwd, start_new_session=True, preexec_fn=_die_with_parent)
     child = Child(name, role, argv, log, popen, time.time())
     child._reader = threading.Thread(target=child._copy, args=(popen.stdout, sink),
                                      name=f"log-{name}", daemon=True)

@@ -5,11 +5,7 @@ before the end: `muster kill` / `revive` take a second or two to start), bounded
 from what the run leaves behind (exit code, summary.json, pids.json, the monitor's event log)
 plus, where a test must act at the right moment, from its own client of the run's router.
 
-The kill, revive and monitor-restart tests run the `greedy` strategy: what they test is the
-runtime (death detection, reassignment, recovery from snapshots), and dptss can today leave a
-single-robot task unowned at the end of a mission when two idle robots each compute that the
-other should take it (reproduced in `muster sim ... --latency 0.02`; reported), which would
-make them flaky for a reason that is not theirs. The first and the coalition test run dptss.
+Every test runs the default strategy, dptss.
 """
 
 from __future__ import annotations
@@ -54,7 +50,7 @@ def test_up_runs_a_mission_with_one_process_per_robot(procs, tmp_path) -> None:
 def test_two_agents_killed_mid_mission(procs, tmp_path) -> None:
     run_dir = tmp_path / "run"
     up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "10",
-                  "--strategy", "greedy", "--kill", "r3@3", "--kill", "r4@5")
+                  "--kill", "r3@3", "--kill", "r4@5")
     run = finish(up, run_dir)
     assert run.rc == 0, run.output
     s = run.summary
@@ -105,7 +101,7 @@ def test_coalition_member_killed_while_pushing_is_replaced(procs, router, tmp_pa
 def test_revived_agent_rejoins_without_undoing_achieved_tasks(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
     up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
-                  "--strategy", "greedy", "--router", router)
+                  "--router", router)
     obs = Observer(router, "relay")
     try:
         obs.wait(lambda: obs.time >= 1.0, 60, "the run under way", up)
@@ -141,7 +137,7 @@ def test_revived_agent_rejoins_without_undoing_achieved_tasks(procs, router, tmp
 def test_monitor_killed_and_restarted_mid_run(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
     up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
-                  "--strategy", "greedy", "--router", router)
+                  "--router", router)
     obs = Observer(router, "relay")
     try:
         obs.wait(lambda: len(obs.achieved()) >= 1, 60, "a first achieved task", up)
@@ -165,3 +161,26 @@ def test_monitor_killed_and_restarted_mid_run(procs, router, tmp_path) -> None:
     assert next(p for p in s["processes"] if p["name"] == "monitor")["revived"] == 1
     assert check(run.events, mission_of(run_dir)) == []
     assert_all_gone(run)
+
+
+def test_a_launcher_killed_outright_leaves_no_orphans(procs, tmp_path) -> None:
+    """Even SIGKILL, which no cleanup code survives: every child asked Linux for SIGTERM on
+    its launcher's death (PR_SET_PDEATHSIG) and stops as on a normal shutdown."""
+    import json
+    import os
+    import signal
+    import time
+
+    from muster.children import alive
+
+    run_dir = tmp_path / "run"
+    up = start_up(procs, run_dir, "missions/smoke.toml", "--speed", "1", timeout=120)
+    up.wait_for(r"\[up\] t=", timeout=60)  # everyone is up and the mission runs
+    pids = [p["pid"] for p in json.loads((run_dir / "pids.json").read_text())["processes"]]
+    assert pids and all(alive(p) for p in pids)
+    os.kill(up.popen.pid, signal.SIGKILL)
+    deadline = time.monotonic() + 20
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        up.popen.poll()
+        time.sleep(0.1)  # polling process state: there is no event to wait on
+    assert [p for p in pids if alive(p)] == []
