@@ -486,10 +486,16 @@ class DecisionCore:
 
     def _join(self, c: Coalition) -> None:
         others = [o for o in self._my_coalitions() if o is not c]
+        if others and all(o.state == "short" and self.b.tasks[o.task].started_at < 0
+                          for o in others):
+            for o in others:  # stuck waiting for recruits: yield to the task we were awarded
+                self._emit(Leave(task=o.task, auction_id=o.auction_id, reason="yield"))
+                self._remove_member(o, self.me)
+            others = []
         if others:
             cur = others[0]
-            if cur.state == "executing" and len(others) == 1 and self._reqno(c.task) >= 1 \
-                    and self.strategy.name == "dptss" and not self.queued:
+            if cur.state == "executing" and len(others) == 1 and not self.queued \
+                    and self.strategy.name == "dptss":
                 self.queued.append(c.auction_id)  # my next task, after the current one
             else:
                 self._emit(Leave(task=c.task, auction_id=c.auction_id, reason="declined"))

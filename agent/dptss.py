@@ -32,9 +32,11 @@ _assign_memo: dict[tuple, "Assignment"] = {}
 
 @dataclass(frozen=True)
 class Assignment:
-    """Who does what right now, derived from the plan: task -> ((robot, role), ...)."""
+    """Who does what right now, derived from the plan: task -> ((robot, role), ...), and the
+    member that leads each task's auction (the lowest id among the free members)."""
 
     tasks: dict[str, tuple[tuple[str, int], ...]]
+    leads: dict[str, str]
 
     def task_of(self, robot: str) -> tuple[str, int] | None:
         for tid, members in self.tasks.items():
@@ -44,7 +46,7 @@ class Assignment:
         return None
 
     def lead_of(self, task: str) -> str:
-        return min((r for r, _ in self.tasks[task]), key=robot_sort_key)
+        return self.leads[task]
 
 
 class Dptss(Strategy):
@@ -150,9 +152,14 @@ class Dptss(Strategy):
     def _match(self, plan: Plan, now: float, free: tuple[str, ...]) -> Assignment:
         b, m = self.view.beliefs, self.view.mission
         pool = list(free)
+        # With travel, a robot busy with one task can be the planned member of its next one:
+        # it bids from its current task's end point and starts after it (DESIGN.md §5).
+        nextable = [] if plan.mode == "pool" else _busy_with_one(b)
         out: dict[str, tuple[tuple[str, int], ...]] = {}
+        leads: dict[str, str] = {}
         for tid, roles in _short_coalition_needs(b, m, pool):  # repairs come first
             out[tid] = tuple(roles)
+            leads[tid] = min((r for r, _ in roles), key=robot_sort_key)
         for tid in plan.order:
             pt = plan.tasks[tid]
             ts = b.tasks[tid]
@@ -161,20 +168,27 @@ class Dptss(Strategy):
             if ts.achieved or b.live_coalition(tid) is not None or not b.deps_done(ts.task):
                 continue
             if plan.mode == "robots":
-                members = [r for r in pt.members if r in pool]
-                if len(members) != len(pt.members):
+                members = [r for r in pt.members if r in pool or r in nextable]
+                free_members = [r for r in members if r in pool]
+                if len(members) != len(pt.members) or not free_members:
                     continue
                 roles = _roles_for(m, ts.task, members)
                 if roles is None:
                     continue
+                lead = min(free_members, key=robot_sort_key)
             else:
                 roles = _fill(m, ts.task, pool, dict(pt.pools))
                 if roles is None:
                     continue
+                lead = min((r for r, _ in roles), key=robot_sort_key)
             out[tid] = tuple(roles)
+            leads[tid] = lead
             for r, _ in roles:
-                pool.remove(r)
-        return Assignment(out)
+                if r in pool:
+                    pool.remove(r)
+                else:
+                    nextable.remove(r)
+        return Assignment(out, leads)
 
     # ------------------------------------------------------------------ Algorithm 2 and 3
     def select(self, now: float) -> Selection | None:
@@ -246,7 +260,7 @@ class Dptss(Strategy):
         free_at, pos = v.my_free_at(now)
         cost = task_cost(v.mission, rt, pos, free_at, now, task)
         if v.me in b.busy_robots():
-            return BidDecision(reason="busy")
+            return self._bid_while_busy(auction, task, cost, now)
         if b.live_coalition(auction.task) is not None:  # recruiting for a coalition in need
             need = self.assignment(now).task_of(v.me)
             if need is None or need[0] == auction.task:
@@ -263,6 +277,33 @@ class Dptss(Strategy):
                 return BidDecision(role, cost + SWITCH_PENALTY)
         return BidDecision(reason="committed")
 
+    def _bid_while_busy(self, auction: OpenAuction, task, cost: float,
+                        now: float) -> BidDecision:
+        """A committed robot bids only (a) for its planned next task, from its current task's
+        end point, or (b) when its coalition fell short and cannot start: it may then yield to
+        a clearly better task (its cost plus the switching penalty)."""
+        v, b = self.view, self.view.beliefs
+        mine = [c for c in b.commitments(v.me)]
+        role = _my_role(v.mission, task, v.me, auction.roles)
+        if role < 0:
+            return BidDecision(reason="busy")
+        nxt = self.assignment(now).task_of(v.me)
+        if nxt is not None and nxt[0] == auction.task and len(mine) == 1:
+            return BidDecision(_role_index(task, auction.roles, nxt[1]), cost)
+        stuck = all(c.state == "short" and b.tasks[c.task].started_at < 0 for c in mine)
+        if mine and stuck:
+            return BidDecision(role, cost + SWITCH_PENALTY)
+        return BidDecision(reason="busy")
+
+    def expected_bidders(self, task: str, roles: tuple, now: float) -> set[str]:
+        """The free suitable robots, plus the busy ones the plan counts on for this task."""
+        out = super().expected_bidders(task, roles, now)
+        plan = self.plan
+        if plan is not None and plan.mode == "robots" and task in plan.tasks:
+            alive = self.view.beliefs.alive
+            out |= {r for r in plan.tasks[task].members if r in alive and r != self.view.me}
+        return out
+
     def wakeups(self, now: float) -> list[float]:
         if self.plan is None:
             return []
@@ -275,6 +316,15 @@ class Dptss(Strategy):
                 if e > now]
         out += stall
         return [min(out)] if out else []
+
+
+def _busy_with_one(b) -> list[str]:
+    """Robots in exactly one live coalition (they could take a next task after it)."""
+    out = []
+    for r in sorted(b.busy_robots(), key=robot_sort_key):
+        if len(b.commitments(r)) == 1:
+            out.append(r)
+    return out
 
 
 def _short_coalition_needs(b, m, pool: list[str]) -> list[tuple[str, list[tuple[str, int]]]]:

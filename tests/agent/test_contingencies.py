@@ -9,7 +9,7 @@ from missions.loader import loads_mission
 from monitor.invariants import check
 from muster.sim.engine import SimOptions, simulate
 
-from agent_kit import QUIET, dwell_mission, started_core, task
+from agent_kit import QUIET, bodies, dwell_mission, started_core, task
 
 
 def kinds(events, kind, **match):
@@ -104,3 +104,68 @@ def test_algorithm_2_keeps_battery_for_critical_tasks():
     assert core.strategy._capacity_allows("side", crit)
     core.body.battery = need * 0.5  # cannot even cover the critical one: hold nothing back
     assert core.strategy._capacity_allows("side", crit) is False  # 0.5 * need - need < 0
+
+
+CHAIN = """
+[mission]
+id = "chain"
+[arena]
+size = [20, 10]
+zones = [{id = "z", rect = [8, 3, 12, 7]}]
+[robot_types.p]
+capabilities = {push = 1.0}
+speed = 1.0
+force = 30
+[[fleet.robots]]
+id = "r1"
+type = "p"
+pose = [6, 5, 0]
+[[fleet.robots]]
+id = "r2"
+type = "p"
+pose = [18, 9, 0]
+[[tasks]]
+id = "first"
+type = "dwell"
+reqcap = ["push"]
+location = [7, 5]
+duration = 20
+[[tasks]]
+id = "second"
+type = "dwell"
+reqcap = ["push"]
+reqno = 2
+location = [8, 5]
+duration = 5
+"""
+
+
+def test_a_busy_robot_bids_for_its_next_task_from_its_current_end_point():
+    m = loads_mission(CHAIN)
+    r = simulate(m, SimOptions(config=QUIET, max_time=500))
+    assert r.achieved
+    award = kinds(r.events, "award", task="second")[0]
+    first_done = kinds(r.events, "task_achieved", task="first")[0]["t"]
+    assert set(award["members"]) == {"r1", "r2"}
+    assert award["t"] < first_done  # awarded while r1 was still on "first"
+    assert check(r.events, m) == []
+
+
+def test_a_robot_stuck_in_a_short_coalition_yields_to_another_task():
+    from agent.events import PeerLost, PeerMessage
+    from protocol.messages import Award, Join, Leave, Member
+
+    m = dwell_mission(task("pair", "x", 2, 10) + task("other", "x", 2, 3), fleet="a = 3")
+    core, _ = started_core(m, "r2")
+    core.handle(PeerMessage(0.0, "r1", Award(task="pair", auction_id="pair.r1.1", members=(
+        Member(robot="r1", role=0, cost=1.0), Member(robot="r2", role=0, cost=1.0)))))
+    core.handle(PeerLost(0.1, "r1"))  # before the synchronised start: the pair is short
+    pair = core.b.coalitions["pair.r1.1"]
+    assert pair.state == "short" and core.b.tasks["pair"].started_at < 0
+    out = core.handle(PeerMessage(0.2, "r3", Award(task="other", auction_id="other.r3.1",
+                                                   members=(Member(robot="r2", role=0, cost=1),
+                                                            Member(robot="r3", role=0, cost=1)))))
+    leaves = [b for b in bodies(out, Leave)]
+    assert [(lv.task, lv.reason) for lv in leaves] == [("pair", "yield")]
+    assert [j.task for j in bodies(out, Join)] == ["other"]
+    assert "r2" not in pair.members
