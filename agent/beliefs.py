@@ -70,8 +70,11 @@ class Beliefs:
         self.alive_version = 0  # bumped when a robot joins or is lost
         self._index_version = -1
         self._live: dict[str, Coalition] = {}
-        self._members: dict[str, list[Coalition]] = {}
+        self._members: dict[str, list[Coalition]] | None = None
         self._busy: frozenset[str] | None = None
+        self._short: tuple | None = None
+        self._capable: dict[tuple[str, ...], int] = {}
+        self._capable_key = -1
         self._free_key: tuple | None = None
         self._free: tuple[str, ...] = ()
         self._alive_order: tuple[str, ...] = ()
@@ -153,13 +156,23 @@ class Beliefs:
                 self.ended.add(a)
         self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
         live: dict[str, Coalition] = {}
-        members: dict[str, list[Coalition]] = {}
         for c in sorted(self.coalitions.values(), key=lambda c: (c.formed_at, c.auction_id)):
             live.setdefault(c.task, c)
-            for r in c.members:
-                members.setdefault(r, []).append(c)
-        self._live, self._members = live, members
+        self._live = live
+        self._members = None  # built on first use: most versions never need it
         self._busy = None
+        self._short = None
+
+    def _by_member(self) -> dict[str, list[Coalition]]:
+        self._reindex()
+        if self._members is None:
+            members: dict[str, list[Coalition]] = {}
+            for c in sorted(self.coalitions.values(),
+                            key=lambda c: (c.formed_at, c.auction_id)):
+                for r in c.members:
+                    members.setdefault(r, []).append(c)
+            self._members = members
+        return self._members
 
     def known_coalition(self, auction_id: str) -> bool:
         return auction_id in self.coalitions or auction_id in self.ended
@@ -173,15 +186,40 @@ class Beliefs:
         return c if c is not None and c.live else None
 
     def commitments(self, robot: str) -> list[Coalition]:
-        self._reindex()
-        return [c for c in self._members.get(robot, ()) if c.live and robot in c.members]
+        return [c for c in self._by_member().get(robot, ()) if c.live and robot in c.members]
 
     def busy_robots(self) -> frozenset[str]:
         self._reindex()
         if self._busy is None:
-            self._busy = frozenset(r for r, cs in self._members.items()
-                                   if any(c.state in LIVE_STATES for c in cs))
+            busy: set[str] = set()
+            for c in self.coalitions.values():
+                if c.state in LIVE_STATES:
+                    busy.update(c.members)
+            self._busy = frozenset(busy)
         return self._busy
+
+    def capable_alive(self, caps: tuple[str, ...]) -> int:
+        """How many robots alive have every capability in `caps` (cached per alive set)."""
+        if self._capable_key != self.alive_version:
+            self._capable, self._capable_key = {}, self.alive_version
+        n = self._capable.get(caps)
+        if n is None:
+            m = self.mission
+            n = self._capable[caps] = sum(m.robot_type(r).has_all(caps) for r in self.alive)
+        return n
+
+    def live_tasks(self) -> dict[str, Coalition]:
+        """Task -> its live coalition (cached per belief version)."""
+        self._reindex()
+        return self._live
+
+    def short_coalitions(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """(task, members) of the coalitions that fell short, sorted (cached per version)."""
+        self._reindex()
+        if self._short is None:
+            self._short = tuple(sorted((c.task, tuple(sorted(c.members)))
+                                       for c in self.coalitions.values() if c.state == "short"))
+        return self._short
 
     def free_robots(self) -> tuple[str, ...]:
         """Alive robots in no live coalition, in robot-id order (cached per belief version)."""

@@ -157,17 +157,12 @@ def critical_list(beliefs: Beliefs, classifier: Classifier) -> list[tuple[str, f
     if classifier._critical_key == key:
         return classifier._critical
     eligible = classifier.eligible()
-    m = beliefs.mission
-    alive = sorted(beliefs.alive)
-    capable: dict[tuple[str, ...], int] = {}
     out: list[tuple[str, float]] = []
     for tid in eligible:
         task = beliefs.tasks[tid].task
         p = 0.0
         for role in task.roles:
-            n = capable.get(role.caps)
-            if n is None:
-                n = capable[role.caps] = sum(m.robot_type(r).has_all(role.caps) for r in alive)
+            n = beliefs.capable_alive(role.caps)
             p = max(p, role.count / n if n else float("inf"))
         if p > 0.5:
             out.append((tid, p))

@@ -75,7 +75,7 @@ class Coalition:
         return not any(self.missing(required))
 
     def all_ready(self) -> bool:
-        return bool(self.members) and all(m in self.ready for m in self.members)
+        return bool(self.members) and self.ready.issuperset(self.members)
 
     def remove(self, robot: str) -> None:
         self.members.pop(robot, None)

@@ -113,8 +113,7 @@ class DecisionCore:
                 if ev.sender != self.me:
                     self._on_message(ev.sender, ev.body)
             case PeerJoined():
-                if self.b.peer_joined(ev.node):
-                    self._reclassify_all()
+                self.b.peer_joined(ev.node)  # (the classifier notices the new alive set)
             case PeerLost():
                 self._on_peer_lost(ev.node)
             case Tick():
@@ -124,7 +123,22 @@ class DecisionCore:
                 return False  # bids for others' rounds, statuses...: nothing we decide on
             if before[1] == self._local and self._committed_elsewhere(ev):
                 return False  # others' tasks changed, but we are busy with ours
+            if before[1] == self._local and self._others_forming(ev):
+                return False
         return True
+
+    def _others_forming(self, ev: PeerMessage | WorldTask) -> bool:
+        """A free robot hearing other robots form a coalition it is not part of: the team
+        follows one assignment, so this changes nothing for it (if views diverged, the next
+        world event, timer or the stall fallback makes it look again)."""
+        if not isinstance(ev, PeerMessage) or not isinstance(ev.body, (Award, Join, Intent)):
+            return False
+        if self.round is not None or self.pending is not None or self._my_coalitions():
+            return False
+        body = ev.body
+        if self.waiting is not None and self.waiting[0] == body.task:
+            return False
+        return not (isinstance(body, Award) and any(m.robot == self.me for m in body.members))
 
     def _committed_elsewhere(self, ev: PeerMessage | WorldTask) -> bool:
         """Busy with a coalition (no round, bid or wait of our own) and `ev` is about another
@@ -281,8 +295,8 @@ class DecisionCore:
                 self._emit(NoBid(task=oa.task, auction_id=oa.auction_id, reason="withdrawn"))
             return
         dec = self.strategy.bid(oa, self.now)
-        if quiet and not dec.bids:
-            return  # the auctioneer knows we are committed and does not wait for us
+        if not dec.bids and (quiet or dec.reason == "unsuitable"):
+            return  # the auctioneer does not wait for us: it knows we are committed, or unfit
         if dec.bids and self.round is not None and self.round.task != oa.task:
             if not self._grr_prefers(oa, self.round):
                 dec = replace(dec, role=-1, reason="busy")

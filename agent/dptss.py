@@ -136,10 +136,9 @@ class Dptss(Strategy):
         key = (id(plan), round(now, 9), b.version, b.alive_version)
         if key != self._assign_key or self._assign is None:
             free = b.free_robots()
-            owned = tuple(t for t in plan.tasks if b.live_coalition(t) is not None)
-            short = tuple(sorted((c.task, tuple(sorted(c.members)))
-                                 for c in b.coalitions.values() if c.state == "short"))
-            shared = (id(plan), round(now, 9), free, owned, short, b.mission.id)
+            live = b.live_tasks()
+            owned = tuple(t for t in plan.order if t in live)
+            shared = (id(plan), round(now, 9), free, owned, b.short_coalitions(), b.mission.id)
             hit = _assign_memo.get(shared)
             if hit is None:
                 hit = self._match(plan, now, free)
@@ -214,10 +213,13 @@ class Dptss(Strategy):
                 del idle[t]
         for t in active:
             idle.setdefault(t, now)
-        stuck = [t for t in active if now - idle[t] >= v.config.stall_grace]
+        plan = self.current_plan(now)
+        # Only tasks the look-ahead wants started by now: it may hold one back on purpose.
+        due = {t: max(idle[t], plan.tasks[t].start if t in plan.tasks else idle[t])
+               for t in active}
+        stuck = [t for t in active if now - due[t] >= v.config.stall_grace]
         if not stuck:
             return None
-        plan = self.current_plan(now)
         tid = min(stuck, key=lambda t: (plan.rank(t), t))
         task = b.tasks[tid].task
         free = b.free_robots()
@@ -308,7 +310,9 @@ class Dptss(Strategy):
         if self.plan is None:
             return []
         grace = self.view.config.stall_grace
-        stall = [t + grace for t in self._idle_since.values() if t + grace > now]
+        starts = {t: pt.start for t, pt in self.plan.tasks.items()}
+        stall = [max(t, starts.get(k, t)) + grace for k, t in self._idle_since.items()]
+        stall = [t for t in stall if t > now]
         out = [pt.start for pt in self.plan.tasks.values() if pt.start > now + DUE_EPS]
         out += [pt.finish + self.view.config.plan_tolerance * 1.01
                 for pt in self.plan.tasks.values() if pt.finish > now]

@@ -224,25 +224,31 @@ def activity_list(prob: Problem, prio: list[float], succs: list[list[int]],
     return out
 
 
-def improve(prob: Problem, passes: int, seed: int,
-            lower_bound: float | None = None) -> tuple[list[float], float]:
+def improve(prob: Problem, passes: int, seed: int, lower_bound: float | None = None,
+            patience: int = 150) -> tuple[list[float], float]:
     """Best schedule found by the LFT list plus `passes` biased samples, each justified.
 
     Deterministic for a seed, so every robot with the same beliefs finds the same schedule.
-    Stops early when the makespan reaches `lower_bound`.
+    Stops early when the makespan reaches `lower_bound`, or after `patience` passes (at least
+    half of `passes`) without improvement.
     """
     succs = prob.succs()
     lft = latest_finish(prob, succs)
     best = justify(prob, serial_sgs(prob, activity_list(prob, lft, succs)), succs)
     best_ms = makespan(prob, best)
     rng = random.Random(seed)
+    stale = 0
     for _ in range(passes):
         if lower_bound is not None and best_ms <= lower_bound + EPS:
             break
+        if stale >= max(patience, passes // 2):
+            break  # no better schedule in a long while: stop searching
         cand = justify(prob, serial_sgs(prob, activity_list(prob, lft, succs, rng)), succs)
         ms = makespan(prob, cand)
         if ms < best_ms - EPS:
-            best, best_ms = cand, ms
+            best, best_ms, stale = cand, ms, 0
+        else:
+            stale += 1
     return best, best_ms
 
 

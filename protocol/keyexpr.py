@@ -39,7 +39,30 @@ def intersects(a: str, b: str) -> bool:
         return True
     if "*" not in a and "*" not in b:
         return False
+    fast = _prefix_match(a, b) if "*" not in b else _prefix_match(b, a) if "*" not in a \
+        else None
+    if fast is not None:
+        return fast
     return _intersects(tuple(a.split("/")), tuple(b.split("/")))
+
+
+def _prefix_match(expr: str, key: str) -> bool | None:
+    """The common case, answered without the general algorithm: a concrete `key` against an
+    expression whose only wildcards are whole trailing chunks (`p/*`, `p/*/*`, `p/**`).
+    None when `expr` has another shape."""
+    chunks = expr.split("/")
+    n = len(chunks)
+    i = n
+    while i > 0 and chunks[i - 1] in ("*", "**"):
+        i -= 1
+    tail = chunks[i:]
+    if any("*" in c for c in chunks[:i]) or ("**" in tail and tail != ["**"]):
+        return None
+    parts = key.split("/")
+    if parts[:i] != chunks[:i]:
+        return False
+    rest = len(parts) - i
+    return rest >= 0 if tail == ["**"] else rest == len(tail)
 
 
 def matches(keyexpr: str, key: str) -> bool:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from functools import lru_cache
 
 from .messages import (PROTOCOL_MAJOR, Auction, Award, Bid, Body, Command, Fault, Intent, Join,
                        Leave, MissionDoc, NoBid, Snapshot, Status, TaskEvent, WorldState)
@@ -26,7 +27,12 @@ class KeyError_(ValueError):
 
 def valid_id(value: object) -> bool:
     """True when `value` is a usable id: 1–64 chars of [A-Za-z0-9_.-], not starting with . or -."""
-    return isinstance(value, str) and _ID_RE.fullmatch(value) is not None
+    return isinstance(value, str) and _valid_str_id(value)
+
+
+@lru_cache(maxsize=65536)
+def _valid_str_id(value: str) -> bool:
+    return _ID_RE.fullmatch(value) is not None
 
 
 def check_id(value: object, what: str = "id") -> str:
