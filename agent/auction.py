@@ -24,6 +24,7 @@ class Round:
     deadline: float
     expected: set[str]  # suitable robots alive when the round opened
     recruit: bool = False  # filling the missing roles of a live coalition
+    members: frozenset[str] = frozenset()  # a recruited coalition's members: not candidates
     bids: dict[str, float] = field(default_factory=dict)
     answered: set[str] = field(default_factory=set)
 
@@ -40,7 +41,7 @@ class Round:
 
     def award(self, mission: Mission, alive: set[str]) -> list[Member] | None:
         """Cheapest bidders per role; None when some role cannot be filled."""
-        bidders = {r: c for r, c in self.bids.items() if r in alive}
+        bidders = {r: c for r, c in self.bids.items() if r in alive and r not in self.members}
         order = sorted(range(len(self.roles)), key=lambda i: sum(
             mission.robot_type(r).has_all(self.roles[i].caps) for r in bidders))
         used: set[str] = set()

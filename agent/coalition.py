@@ -31,7 +31,7 @@ class TransitionError(RuntimeError):
 class Coalition:
     task: str
     auction_id: str
-    leader: str  # the auctioneer; recruits when the coalition falls short
+    leader: str  # a member (the auctioneer if awarded); recruits when the coalition falls short
     members: dict[str, int]  # robot -> role index
     costs: dict[str, float] = field(default_factory=dict)
     joined: set[str] = field(default_factory=set)

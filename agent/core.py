@@ -406,7 +406,7 @@ class DecisionCore:
         members = set(recruit_for.members) if recruit_for else set()
         expected = self.strategy.expected_bidders(task_id, roles, self.now) - members
         self.round = Round(task_id, aid, roles, role_map, deadline, expected,
-                           recruit=recruit_for is not None)
+                           recruit=recruit_for is not None, members=frozenset(members))
         if can_fill and recruit_for is None:
             self.round.record_bid(self.me, cost)
         self.waiting = None
@@ -459,6 +459,8 @@ class DecisionCore:
         if self.pending and self.pending[1] == aw.auction_id:
             self.pending = None
         members = {m.robot: m.role for m in aw.members if m.robot in self.b.alive}
+        if not members:
+            return  # it reached us after all its members died: nobody holds the task
         costs = {m.robot: m.cost for m in aw.members}
         grown = self.b.coalitions.get(aw.coalition) if aw.coalition else None
         if grown is not None and grown.live:  # a leader's recruits complete its coalition
@@ -478,8 +480,13 @@ class DecisionCore:
             return  # completes a coalition that is gone already
         else:
             cid = aw.coalition or aw.auction_id  # (recruits for one we never heard of: adopt it)
-            c = Coalition(aw.task, cid, leader=sender, members=members, costs=costs,
+            # The leader recruits, disbands and enforces time limits, so it must be a member:
+            # an auctioneer that did not award itself hands that to the lowest member id.
+            leader = sender if sender in members else min(members, key=robot_sort_key)
+            c = Coalition(aw.task, cid, leader=leader, members=members, costs=costs,
                           since=self.now, formed_at=self.now)
+            if not c.complete(self._required(aw.task)):
+                c.move("short", self.now)  # a member died while the award was on its way
             self.b.coalitions[cid] = c
             for other in [o for o in self.b.coalitions_for(aw.task) if o is not c]:
                 loser = c if coalition_order(c) > coalition_order(other) else other

@@ -287,8 +287,8 @@ class Dptss(Strategy):
         v, b = self.view, self.view.beliefs
         mine = [c for c in b.commitments(v.me)]
         role = _my_role(v.mission, task, v.me, auction.roles)
-        if role < 0:
-            return BidDecision(reason="busy")
+        if role < 0 or any(c.task == auction.task for c in mine):
+            return BidDecision(reason="busy")  # (a member never bids to recruit itself)
         nxt = self.assignment(now).task_of(v.me)
         if nxt is not None and nxt[0] == auction.task and len(mine) == 1:
             return BidDecision(_role_index(task, auction.roles, nxt[1]), cost)

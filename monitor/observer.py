@@ -58,6 +58,8 @@ class Observer:
     poses: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # robot -> t, x, y
     world_poses: bool = False  # world/state seen: poses come from the world, not from statuses
     started: bool = False  # run_start is in the log
+    # Leaves that overtook their coalition's award (the network reorders): replayed after it.
+    early_leaves: dict[str, list[tuple[str, Leave]]] = field(default_factory=dict)
 
     # ---------------------------------------------------------------- inputs
     def on_message(self, t: float, sender: str, body: Body) -> None:
@@ -174,11 +176,20 @@ class Observer:
                                                    sorted(aw.members, key=lambda m: m.robot)},
                    **extra)
         if aw.task in self.freed and aw.task not in self.achieved:
-            aid = grown.auction_id if grown is not None else aw.auction_id
+            aid = grown.auction_id if grown is not None else aw.coalition or aw.auction_id
             self._emit(t, "reassigned", task=aw.task, auction_id=aid, robots=sorted(members),
                        freed_at=self.freed[aw.task])
+        for early_sender, lv in self.early_leaves.pop(aw.coalition or aw.auction_id, []):
+            self._leave(t, early_sender, lv)
 
     def _leave(self, t: float, sender: str, lv: Leave) -> None:
+        c = self.coalitions.get(lv.auction_id)
+        if c is None and lv.task not in self.achieved:
+            self.early_leaves.setdefault(lv.auction_id, []).append((sender, lv))
+            return
+        self._leave_known(t, sender, lv)
+
+    def _leave_known(self, t: float, sender: str, lv: Leave) -> None:
         c = self.coalitions.get(lv.auction_id)
         if c is None or c.closed:
             return
@@ -227,13 +238,17 @@ class Observer:
     def _apply_award(self, rec: Event, t: float) -> None:
         members = set(rec["members"])
         roles = {r: int(i) for r, i in rec.get("roles", {}).items()}
-        grown = self.coalitions.get(rec.get("coalition", ""))
+        cid = rec.get("coalition", "")
+        grown = self.coalitions.get(cid)
         if grown is not None:  # a leader's recruit round: the same coalition, grown
             if not grown.closed:
                 grown.members |= members
                 grown.roles.update(roles)
+        elif cid:  # a recruit award overtook the original one: it lists every member
+            self.coalitions[cid] = Coalition(rec["task"], cid, rec["auctioneer"], members,
+                                             roles, since=t)
         elif rec["auction_id"] in self.coalitions:
-            return  # a copy of an award already recorded
+            return  # a copy of an award already recorded, or one a recruit award overtook
         else:
             self.coalitions[rec["auction_id"]] = Coalition(
                 rec["task"], rec["auction_id"], rec["auctioneer"], members, roles, since=t)

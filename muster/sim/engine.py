@@ -200,28 +200,49 @@ class Simulation:
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> SimResult:
-        wall0 = time.perf_counter()
+        self.start()
+        while self.step():
+            pass
+        return self.finish()
+
+    def start(self) -> None:
+        """Everyone's liveliness, then every core's Start (a run is start, steps, finish)."""
+        self._wall0 = time.perf_counter()
         self._pump()  # liveliness of everybody, before anyone decides
         for r, core in self.cores.items():
             self._act(r, core.handle(Start(0.0)))
-        n_tasks = len(self.m.tasks)
-        while len(self._achieved_at) < n_tasks:
-            t = self._next_time()
-            if t is None or t > self.o.max_time:
-                break
-            self._step(t)
+
+    def step(self) -> bool:
+        """Advance to the next instant something happens and run it; False when the mission
+        is achieved, nothing is left to happen, or the time limit is reached."""
+        if len(self._achieved_at) == len(self.m.tasks):
+            return False
+        t = self._next_time()
+        if t is None or t > self.o.max_time:
+            return False
+        self._step(t)
+        return True
+
+    def kill_now(self, robot: str) -> None:
+        """Kill `robot` at the current instant (as --kill does at its time)."""
+        self._kills.insert(0, (self.net.now, robot))
+        self._fire_kills(self.net.now)
+        self._pump()
+
+    def finish(self) -> SimResult:
         # Let what is still in flight land (the last achievement reaching the observer), so
         # the event log tells the whole story; nothing new starts.
         settle_until = self.net.now + SETTLE
         while (t := self.net.next_delivery_time()) is not None and t <= settle_until:
             self._step(t)
+        n_tasks = len(self.m.tasks)
         makespan = max(self._achieved_at.values(), default=0.0)
         achieved = len(self._achieved_at) == n_tasks
         self.observer.flush_messages(self.net.now)
         self.log.add(self.net.now, "run_end", achieved=achieved, makespan=round(makespan, 6),
                      reason="achieved" if achieved else "stalled or timed out")
         self.log.close()
-        return self._result(achieved, makespan, time.perf_counter() - wall0)
+        return self._result(achieved, makespan, time.perf_counter() - self._wall0)
 
     def _step(self, t: float) -> None:
         self.net.deliver_due(t)

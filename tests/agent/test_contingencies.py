@@ -169,3 +169,50 @@ def test_a_robot_stuck_in_a_short_coalition_yields_to_another_task():
     assert [(lv.task, lv.reason) for lv in leaves] == [("pair", "yield")]
     assert [j.task for j in bodies(out, Join)] == ["other"]
     assert "r2" not in pair.members
+
+
+RECRUIT = """
+[mission]
+id = "recruit"
+[arena]
+size = [40, 10]
+[robot_types.a]
+capabilities = {x = 1.0}
+speed = 1.0
+[[fleet.robots]]
+id = "r1"
+type = "a"
+pose = [30, 5, 0]
+[[fleet.robots]]
+id = "r2"
+type = "a"
+pose = [2, 5, 0]
+[[fleet.robots]]
+id = "r3"
+type = "a"
+pose = [4, 5, 0]
+[[fleet.robots]]
+id = "r4"
+type = "a"
+pose = [6, 5, 0]
+[[tasks]]
+id = "t"
+type = "dwell"
+reqcap = ["x"]
+reqno = 3
+duration = 5
+location = [10, 5]
+"""
+
+
+def test_a_member_lost_while_assembling_is_replaced_by_a_free_robot_not_by_a_member():
+    # r2-r4 are nearest and get the task; r1 (far) stays free. r4 dies on the way; the
+    # members left must not "fill" the gap with themselves (that loops forever): r1 joins.
+    m = loads_mission(RECRUIT)
+    r = simulate(m, SimOptions(kills=(("r4", 2.0),), config=QUIET, max_time=200))
+    first = kinds(r.events, "award", task="t")[0]
+    assert sorted(first["members"]) == ["r2", "r3", "r4"]
+    assert r.achieved
+    reassigned = kinds(r.events, "reassigned", task="t")
+    assert reassigned and sorted(reassigned[0]["robots"]) == ["r1", "r2", "r3"]
+    assert check(r.events, m) == []

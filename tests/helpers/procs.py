@@ -85,15 +85,15 @@ class Child:
         Raises ReadyTimeout if the timeout passes or the child's output ends first."""
         regex = re.compile(pattern) if isinstance(pattern, str) else pattern
         deadline = time.monotonic() + timeout
-        seen = 0
+        seen = [0, 0]  # per stream: both grow while we wait
         with self._cond:
             while True:
-                lines = self.stdout_lines + self.stderr_lines
-                for line in lines[seen:]:
-                    found = regex.search(line)
-                    if found:
-                        return found
-                seen = len(lines)
+                for i, lines in enumerate((self.stdout_lines, self.stderr_lines)):
+                    for line in lines[seen[i]:]:
+                        found = regex.search(line)
+                        if found:
+                            return found
+                    seen[i] = len(lines)
                 left = deadline - time.monotonic()
                 ended = not any(t.is_alive() for t in self._readers)
                 if left <= 0 or ended:
