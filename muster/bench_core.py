@@ -16,6 +16,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from agent.core import STRATEGIES
 from missions.generate import random_mission
 
 from .errors import UsageError, user_errors
@@ -54,6 +55,9 @@ def register(bench_app: typer.Typer) -> None:
         with user_errors():
             if tasks < 1 or robots < 1:
                 raise UsageError("--tasks and --robots: expected positive numbers")
+            if strategy not in STRATEGIES:
+                raise UsageError(f"--strategy {strategy!r}: expected one of "
+                                 f"{', '.join(STRATEGIES)}")
             res = measure(tasks, robots, seed, strategy)
         t = Table(title=f"muster bench core: {tasks} tasks, {robots} robots ({strategy})")
         t.add_column("measure")

@@ -93,17 +93,25 @@ def run_suite(suite: Path, table: Path | None, strategy: str, limit: int | None,
                   TimeElapsedColumn(), TextColumn("{task.fields[last]}"), console=console,
                   transient=False) as progress:
         bar = progress.add_task(f"{suite.name} {strategy}", total=len(work), last="")
+        step = max(1, len(work) // 20)
+
+        def done(res: dict) -> None:
+            results.append(res)
+            progress.update(bar, advance=1, last=_last(res))
+            n = len(results)
+            if not console.is_terminal and (n % step == 0 or n == len(work)):
+                # (a bar only draws on a terminal: logs and CI get a line every 5 %)
+                console.print(f"{suite.name} {strategy}: {n}/{len(work)} "
+                              f"{time.perf_counter() - t0:.0f} s, last {_last(res)}")
+
         if jobs > 1:
             ctx = multiprocessing.get_context("spawn")
             with ctx.Pool(jobs) as pool:
                 for res in pool.imap(run_one, work, chunksize=4):
-                    results.append(res)
-                    progress.update(bar, advance=1, last=_last(res))
+                    done(res)
         else:
             for w in work:
-                res = run_one(w)
-                results.append(res)
-                progress.update(bar, advance=1, last=_last(res))
+                done(run_one(w))
     wall = time.perf_counter() - t0
     devs = [r["deviation_pct"] for r in results if r["deviation_pct"] is not None]
     return {

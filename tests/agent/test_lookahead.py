@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -17,7 +18,8 @@ from missions.psplib import parse_sm, to_mission
 
 from agent_kit import dwell_mission, started_core, task
 
-J30 = "/work/shared/bench/psplib/j30"
+REPO = Path(__file__).resolve().parents[2]
+J30 = str(REPO.parent / "shared" / "bench" / "psplib" / "j30")
 
 
 @st.composite
@@ -88,7 +90,7 @@ def test_rough_schedule_is_topological_and_ordered_by_estimated_start():
 
 
 def test_robots_mode_sends_the_robot_that_arrives_first():
-    m = load_mission("/work/main/missions/warehouse.toml")
+    m = load_mission(REPO / "missions" / "warehouse.toml")
     b = Beliefs(m, m.robots[0].id)
     b.alive = {r.id for r in m.robots}
     plan = make_plan(b, Classifier(b), 0.0, 4)

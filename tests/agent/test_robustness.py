@@ -4,6 +4,8 @@ checker also demands that a mission the survivors can achieve is achieved)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -12,6 +14,8 @@ from missions.generate import random_mission
 from missions.psplib import parse_sm, to_mission
 from monitor.invariants import check
 from muster.sim.engine import SimOptions, simulate
+
+J30 = Path(__file__).resolve().parents[3] / "shared" / "bench" / "psplib" / "j30"
 
 CFG = CoreConfig(status_period=0.0, status_on_change=False, initial_passes=30, repair_passes=4)
 
@@ -24,7 +28,7 @@ def scenarios(draw):
         mission = random_mission(draw(st.integers(3, 10)), draw(st.integers(3, 7)), seed=seed)
     else:
         inst = draw(st.sampled_from(["j301_1", "j301_2", "j305_3", "j3011_7", "j3020_4"]))
-        mission = to_mission(parse_sm(f"/work/shared/bench/psplib/j30/{inst}.sm"))
+        mission = to_mission(parse_sm(J30 / f"{inst}.sm"))
     robots = [r.id for r in mission.robots]
     kills = draw(st.lists(st.tuples(st.sampled_from(robots), st.floats(0.0, 30.0)),
                           max_size=2, unique_by=lambda k: k[0]))

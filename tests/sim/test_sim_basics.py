@@ -13,7 +13,7 @@ from monitor.invariants import check
 from muster.sim.engine import SimOptions, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
-J30 = Path("/work/shared/bench/psplib/j30")
+J30 = Path(__file__).resolve().parents[3] / "shared" / "bench" / "psplib" / "j30"
 FAST = CoreConfig(status_period=0)
 
 

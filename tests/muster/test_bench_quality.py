@@ -1,0 +1,103 @@
+"""`muster bench quality` and `muster bench core`: they run what they say, compute the
+deviations from the table they were given, and refuse bad input with exit code 2."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from muster.cli import app
+
+REPO = Path(__file__).resolve().parents[2]
+PSPLIB = REPO.parent / "shared" / "bench" / "psplib"
+KEYS = {"suite", "strategy", "instances", "mean_deviation_pct", "max_deviation_pct",
+        "optimal_hits", "failed", "wall_seconds", "results"}
+
+
+@pytest.fixture
+def suite(tmp_path: Path) -> Path:
+    """A three-instance suite named j30, with PSPLIB's optimum table beside it."""
+    d = tmp_path / "j30"
+    d.mkdir()
+    for name in ("j301_1", "j301_2", "j301_3"):
+        shutil.copy(PSPLIB / "j30" / f"{name}.sm", d)
+    shutil.copy(PSPLIB / "j30opt.sm", tmp_path / "j30opt.sm")
+    return d
+
+
+def bench(*args: str) -> tuple[int, str]:
+    res = CliRunner().invoke(app, ["bench", *args])
+    return res.exit_code, res.output
+
+
+def test_quality_report_against_the_optimum_table_found_beside_the_suite(suite, tmp_path):
+    out = tmp_path / "q.json"
+    code, text = bench("quality", "--suite", str(suite), "--json", str(out))
+    assert code == 0, text
+    rep = json.loads(out.read_text())
+    assert KEYS <= rep.keys() and rep["strategy"] == "dptss" and rep["failed"] == 0
+    optimum = {"j301_1": 43, "j301_2": 47, "j301_3": 47}  # from j30opt.sm
+    assert [r["instance"] for r in rep["results"]] == list(optimum)
+    for r in rep["results"]:
+        assert r["optimum"] == optimum[r["instance"]] and r["makespan"] >= r["optimum"]
+        assert r["deviation_pct"] == pytest.approx((r["makespan"] / r["optimum"] - 1) * 100,
+                                                   abs=1e-3)
+    devs = [r["deviation_pct"] for r in rep["results"]]
+    assert rep["mean_deviation_pct"] == pytest.approx(sum(devs) / 3, abs=1e-3)
+    assert rep["max_deviation_pct"] == pytest.approx(max(devs), abs=1e-3)
+    assert rep["optimal_hits"] == sum(d == 0 for d in devs)
+    assert "mean deviation" in text and "3/3" in text  # the table, and the progress
+
+
+def test_a_plain_two_column_table_and_the_greedy_strategy(suite, tmp_path):
+    table = tmp_path / "plain.txt"
+    table.write_text("# instance makespan\nj301_1 40\nj301_2 47\n")
+    out = tmp_path / "g.json"
+    code, text = bench("quality", "--suite", str(suite), "--opt", str(table), "--strategy",
+                       "greedy", "--limit", "2", "--jobs", "2", "--json", str(out))
+    assert code == 0, text
+    rep = json.loads(out.read_text())
+    assert rep["strategy"] == "greedy" and rep["instances"] == 2
+    first = rep["results"][0]
+    assert first["optimum"] == 40 and first["deviation_pct"] == pytest.approx(
+        (first["makespan"] / 40 - 1) * 100, abs=1e-3)
+
+
+@pytest.mark.parametrize("args, msg", [
+    (("--suite", "nowhere"), "not a directory"),
+    (("--strategy", "best"), "--strategy"),
+    (("--jobs", "0"), "--jobs"),
+    (("--opt", "missing.txt"), "no such file"),
+])
+def test_quality_refuses_bad_input(suite, args, msg):
+    base = {"--suite": str(suite)}
+    argv = ["quality", "--suite", base["--suite"], *args] if args[0] != "--suite" else \
+        ["quality", *args]
+    code, text = bench(*argv)
+    assert code == 2, text
+    assert msg in text and "Traceback" not in text
+
+
+def test_quality_refuses_a_table_that_names_no_instance(suite, tmp_path):
+    table = tmp_path / "other.txt"
+    table.write_text("j601_1 77\n")
+    code, text = bench("quality", "--suite", str(suite), "--opt", str(table))
+    assert code == 2 and "no row matches" in text and "Traceback" not in text
+
+
+def test_core_bench_counts_decisions(tmp_path):
+    out = tmp_path / "core.json"
+    code, text = bench("core", "--tasks", "12", "--robots", "4", "--json", str(out))
+    assert code == 0, text
+    res = json.loads(out.read_text())
+    assert res["achieved"] and res["decisions"] > 0 and res["decisions_per_second"] > 0
+    assert "decisions_per_second" in text
+
+
+def test_core_bench_refuses_an_unknown_strategy():
+    code, text = bench("core", "--strategy", "best")
+    assert code == 2 and "--strategy" in text and "Traceback" not in text
