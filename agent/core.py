@@ -23,7 +23,7 @@ from .coalition import Coalition, robot_sort_key
 from .costs import task_cost
 from .dptss import Dptss
 from .events import (Action, BodyUpdate, Event, Listen, PeerJoined, PeerLost, PeerMessage,
-                     Publish, Start, Tick, WakeUp, WorldObjects, WorldTask)
+                     Publish, Resync, Start, Tick, WakeUp, WorldObjects, WorldTask)
 from .execution import Body as BodyState
 from .execution import Controller
 from .greedy import Greedy
@@ -116,6 +116,9 @@ class DecisionCore:
                 self.b.peer_joined(ev.node)  # (the classifier notices the new alive set)
             case PeerLost():
                 self._on_peer_lost(ev.node)
+            case Resync():
+                for snap in ev.snapshots:
+                    self._merge_snapshot(snap)
             case Tick():
                 pass
         if isinstance(ev, (PeerMessage, WorldTask)):
@@ -197,13 +200,25 @@ class DecisionCore:
                 ts.started_at = at
                 self.b.version += 1
             ts.world_robots = ev.robots
-        elif ev.state == "blocked" and ev.reqno > 0:
+        if ev.state in ("started", "progress") and ev.robots:
+            self._yield_to_working(ev.task, {r for r in ev.robots if r in self.b.alive})
+        if ev.state == "blocked" and ev.reqno > 0:
             if ev.reqno > ts.reqno_hint:
                 ts.reqno_hint = ev.reqno
                 c = self.b.live_coalition(ev.task)
                 if c is not None and not c.complete(self._required(ev.task)):
                     c.move("short", self.now)
                 self.b.version += 1
+
+    def _yield_to_working(self, task: str, working: set[str]) -> None:
+        """The world counts live robots on `task` that are in none of our coalitions for it:
+        views diverged (a link lost for a while, a death that was not one). Theirs is the one
+        working, so ours withdraws rather than fight over the object they hold."""
+        if not working:
+            return
+        for c in self.b.coalitions_for(task):
+            if not working & c.members.keys():
+                self._disband(c, reason="withdrawn", announce=self.me in c.members)
 
     def _on_message(self, sender: str, body: Body) -> None:
         match body:
@@ -489,7 +504,7 @@ class DecisionCore:
                 c.move("short", self.now)  # a member died while the award was on its way
             self.b.coalitions[cid] = c
             for other in [o for o in self.b.coalitions_for(aw.task) if o is not c]:
-                loser = c if coalition_order(c) > coalition_order(other) else other
+                loser = c if self._conflict_key(c) > self._conflict_key(other) else other
                 self._disband(loser, reason="withdrawn", announce=self.me in loser.members)
                 if loser is c:
                     self.cls.touch(aw.task)
@@ -722,6 +737,13 @@ class DecisionCore:
                 self._disband(c, reason="timeout", announce=True)
 
     # ================================================================== helpers
+    def _conflict_key(self, c: Coalition) -> tuple:
+        """Two coalitions for one task: one the world saw working wins (never withdraw robots
+        that hold the object), then `coalition_order`."""
+        working = set(self.b.tasks[c.task].world_robots)
+        return (0 if c.state == "executing" and working & c.members.keys() else 1,
+                *coalition_order(c))
+
     def _roles(self, task_id: str) -> tuple[Role, ...]:
         task = self.b.tasks[task_id].task
         roles = list(task.roles)

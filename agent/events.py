@@ -79,8 +79,17 @@ class Tick:
     now: float
 
 
+@dataclass(frozen=True)
+class Resync:
+    """The runtime's link came back after a cut (messages may have been missed meanwhile):
+    peers' and the world's snapshots, merged into the beliefs as at a restart."""
+
+    now: float
+    snapshots: tuple[Snapshot, ...] = ()
+
+
 Event = (Start | BodyUpdate | WorldTask | WorldObjects | PeerMessage | PeerJoined | PeerLost
-         | Tick)
+         | Tick | Resync)
 
 
 @dataclass(frozen=True)

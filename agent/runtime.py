@@ -37,13 +37,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
+from protocol.keys import WORLD_NODE
 from protocol.messages import Command, Envelope, Snapshot, TaskEvent, WorldState
 
 from .bodyfeed import BodyFeed, ObjectFeed
 from .clock import WorldClock
 from .core import DecisionCore
-from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start,
-                     Tick, WakeUp, WorldObjects, WorldTask)
+from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Resync,
+                     Start, Tick, WakeUp, WorldObjects, WorldTask)
 
 log = logging.getLogger("muster.agent")
 
@@ -64,6 +65,11 @@ class RuntimeConfig:
     max_poll: float = 0.05  # wall s: the loop looks at the clock at least this often
     reconcile_every: float = 5.0  # wall s between liveliness reconciliations
     snapshot_refresh: float = 1.0  # wall s: the cached snapshot is refreshed at least this often
+    # A peer's loss waits this long (wall s) before the core hears of it: when our own link to
+    # the router breaks, every token vanishes at once, the world's among them, and that is no
+    # reason to free everybody's tasks.
+    loss_grace: float = 0.05
+    cut_timeout: float = 10.0  # wall s without the world before held losses count anyway
 
 
 class AgentRuntime:
@@ -100,6 +106,8 @@ class AgentRuntime:
         self._snapshot_version = -1
         self._snapshot_wall = 0.0
         self._reconciled = 0.0
+        self._lost_at: dict[str, float] = {}  # robot -> wall time its token vanished (held)
+        self._cut_since: float | None = None  # wall time the world's token vanished
 
     # ------------------------------------------------------------------ start-up
 
@@ -175,6 +183,7 @@ class AgentRuntime:
                 self._wake_at = math.inf
             self._next_tick = now + cfg.tick_period
             self._batch.append(Tick(now))
+        self._release_losses()
         self._flush()
         wall = self.wall()
         if wall - self._reconciled >= cfg.reconcile_every:
@@ -225,10 +234,49 @@ class AgentRuntime:
         if node == self.me or node not in self._robots:
             if node != self.me:
                 log.info("%s: node %s %s", self.me, node, "alive" if alive else "lost")
+            if node == WORLD_NODE and self.started:
+                self._world_liveliness(alive)
             return
         log.info("%s: robot %s %s", self.me, node, "joined" if alive else "lost")
-        kind = PeerJoined if alive else PeerLost
-        self._deliver(lambda now: kind(now, node), liveliness=True)
+        if not self.started:
+            kind = PeerJoined if alive else PeerLost
+            self._deliver(lambda now: kind(now, node), liveliness=True)
+        elif not alive:
+            self._lost_at.setdefault(node, self.wall())
+        elif self._lost_at.pop(node, None) is None:  # (a held loss and its return cancel out)
+            self._deliver(lambda now: PeerJoined(now, node), liveliness=True)
+
+    def _world_liveliness(self, alive: bool) -> None:
+        if not alive:
+            self._cut_since = self.wall()
+            log.warning("%s: the world's token vanished: holding peers' losses for up to %g s "
+                        "(our own link, most likely)", self.me, self.cfg.cut_timeout)
+        elif self._cut_since is not None:
+            self._cut_since = None
+            self._resync()
+
+    def _release_losses(self) -> None:
+        """Hand the core the losses that outlived the grace, unless the world is gone too (a
+        cut of our own link) and has not been gone for `cut_timeout` yet."""
+        if not self._lost_at:
+            return
+        wall = self.wall()
+        if self._cut_since is not None and wall - self._cut_since < self.cfg.cut_timeout:
+            return
+        for node, at in sorted(self._lost_at.items()):
+            if wall - at >= self.cfg.loss_grace or self._cut_since is not None:
+                del self._lost_at[node]
+                self._deliver(lambda now, node=node: PeerLost(now, node), liveliness=True)
+
+    def _resync(self) -> None:
+        """Back from a cut: whatever was published meanwhile is lost to us, so read the
+        peers' and the world's snapshots again, as at a restart."""
+        replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
+        snaps = tuple(env.body for env in replies
+                      if isinstance(env.body, Snapshot) and env.sender != self.me)
+        log.warning("%s: link back; %d snapshot(s) merged; peers still lost: %s", self.me,
+                    len(snaps), ", ".join(sorted(self._lost_at)) or "none")
+        self._deliver(lambda now: Resync(now, snaps))
 
     # ------------------------------------------------------------------ core I/O
 

@@ -141,3 +141,27 @@ def test_an_award_makes_members_join_and_the_coalition_starts_when_all_are_ready
 def Member_(robot: str, role: int = 0, cost: float = 0.0):
     from protocol.messages import Member
     return Member(robot=robot, role=role, cost=cost)
+
+
+def test_a_coalition_the_world_saw_working_is_never_withdrawn_for_a_newer_one():
+    # Views diverged (one robot's link was cut and it took a task it believed freed): the
+    # coalition holding the task's object keeps it, whatever the costs; the other withdraws.
+    from agent.events import WorldTask
+    from protocol.messages import Leave, TaskEvent
+    m = dwell_mission(task("t", "x", 1, 30), fleet="a = 3")
+    worker, _ = started_core(m, "r1")  # one robot suffices: r1 begins at once
+    own = worker.b.live_coalition("t")
+    worker.handle(WorldTask(0.5, TaskEvent(task="t", state="started", progress=0.0,
+                                           robots=("r1",)), 0.5))
+    assert own is not None and own.state == "executing"
+    cheaper = Award(task="t", auction_id="t.r3.1", members=(Member_(robot="r2", cost=0.0),))
+    out = worker.handle(PeerMessage(1.0, "r3", cheaper))
+    assert not bodies(out, Leave) and worker.b.live_coalition("t") is own
+    # the newcomer, hearing the world count r1 on the task, withdraws from its coalition
+    newcomer, _ = started_core(m, "r2")
+    newcomer.handle(PeerMessage(1.0, "r3", cheaper))
+    assert newcomer.b.live_coalition("t").auction_id == "t.r3.1"
+    out = newcomer.handle(WorldTask(1.1, TaskEvent(task="t", state="progress", progress=0.1,
+                                                   robots=("r1",)), 1.1))
+    assert [lv.reason for lv in bodies(out, Leave)] == ["withdrawn"]
+    assert newcomer.b.live_coalition("t") is None

@@ -96,3 +96,54 @@ def test_start_up_order_snapshots_and_the_first_turns(net) -> None:
         rt.run()  # returns at once
         rt.bus.close()
     assert not ({"r1", "r2", "r3"} & world.alive_nodes())
+
+
+def started_agents(net):
+    world = net.bus("world", MISSION.id)
+    world.declare_queryable(world.keys.snapshot("world"), lambda k, p: [
+        Snapshot(node="world", role="world", time=5.0, tasks=())])
+    world.declare_token()
+    agents = make_agents(net, ticking())
+    for rt in agents.values():
+        rt.setup()
+    world.publish(world_state(5.0), sim_time=5.0)
+    for rt in agents.values():
+        rt.wait_world()
+        rt.start()
+    return world, agents
+
+
+def test_a_cut_of_our_own_link_frees_nobody(net) -> None:
+    # Our link to the router breaks: every token vanishes for us at once, the world's too.
+    # (The liveliness callback is driven directly: the memory bus has no partitions.)
+    _, agents = started_agents(net)
+    r1 = agents["r1"]
+    for node in ("world", "r2", "r3"):
+        r1._on_liveliness(node, False)
+    for _ in range(20):
+        r1.step()
+    assert r1.core.b.alive == {"r1", "r2", "r3"} and r1.fed["PeerLost"] == 0
+    for node in ("world", "r2", "r3"):  # the link is back: everybody reappears
+        r1._on_liveliness(node, True)
+    r1.step()
+    assert r1.fed["PeerLost"] == 0 and r1.fed["PeerJoined"] == 2  # (only the start's two)
+    assert r1.fed["Resync"] == 1  # and the snapshots were read again
+
+
+def test_a_peer_that_stays_lost_is_reported_after_the_grace_or_the_cut(net) -> None:
+    _, agents = started_agents(net)
+    r1 = agents["r1"]
+    r1._on_liveliness("r2", False)  # a real death: the world is still there
+    r1.step()
+    for _ in range(10):
+        r1.step()
+    assert "r2" not in r1.core.b.alive and r1.fed["PeerLost"] == 1
+    # A cut during which r3 dies: when the link returns, r3 does not, and is reported lost.
+    r1._on_liveliness("world", False)
+    r1._on_liveliness("r3", False)
+    r1.step()
+    assert "r3" in r1.core.b.alive
+    r1._on_liveliness("world", True)
+    for _ in range(10):
+        r1.step()
+    assert "r3" not in r1.core.b.alive and r1.fed["PeerLost"] == 2
