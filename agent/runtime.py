@@ -70,6 +70,7 @@ class RuntimeConfig:
     # reason to free everybody's tasks.
     loss_grace: float = 0.05
     cut_timeout: float = 10.0  # wall s without the world before held losses count anyway
+    rejoin_settle: float = 1.0  # wall s after the world's return for the peers' tokens to follow
 
 
 class AgentRuntime:
@@ -108,6 +109,7 @@ class AgentRuntime:
         self._reconciled = 0.0
         self._lost_at: dict[str, float] = {}  # robot -> wall time its token vanished (held)
         self._cut_since: float | None = None  # wall time the world's token vanished
+        self._back_at = -math.inf  # wall time the world's token came back after a cut
 
     # ------------------------------------------------------------------ start-up
 
@@ -253,6 +255,7 @@ class AgentRuntime:
                         "(our own link, most likely)", self.me, self.cfg.cut_timeout)
         elif self._cut_since is not None:
             self._cut_since = None
+            self._back_at = self.wall()
             self._resync()
 
     def _release_losses(self) -> None:
@@ -263,6 +266,8 @@ class AgentRuntime:
         wall = self.wall()
         if self._cut_since is not None and wall - self._cut_since < self.cfg.cut_timeout:
             return
+        if wall - self._back_at < self.cfg.rejoin_settle:
+            return  # the peers' tokens come back one by one after the world's
         for node, at in sorted(self._lost_at.items()):
             if wall - at >= self.cfg.loss_grace or self._cut_since is not None:
                 del self._lost_at[node]
@@ -274,7 +279,7 @@ class AgentRuntime:
         replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
         snaps = tuple(env.body for env in replies
                       if isinstance(env.body, Snapshot) and env.sender != self.me)
-        log.warning("%s: link back; %d snapshot(s) merged; peers still lost: %s", self.me,
+        log.warning("%s: link back; %d snapshot(s) merged; peers not back yet: %s", self.me,
                     len(snaps), ", ".join(sorted(self._lost_at)) or "none")
         self._deliver(lambda now: Resync(now, snaps))
 

@@ -92,6 +92,10 @@ class RunDir:
         """The given directory, or a new runs/<mission>-<YYYYmmdd-HHMMSS>[-k]."""
         if explicit is not None:
             path = Path(explicit)
+            if path.is_dir() and any(path.iterdir()):
+                # Another run's event log would be read back as this run's history.
+                raise UsageError(f"--run-dir {path}: not empty (it holds another run); give a "
+                                 "new directory, or leave --run-dir out for a fresh one")
         else:
             stem = f"{mission_id}-{time.strftime('%Y%m%d-%H%M%S')}"
             path, k = root / stem, 1

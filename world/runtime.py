@@ -81,6 +81,7 @@ class WorldRuntime:
         self._subs.append(self.bus.subscribe(keys.family_all("fault"), self._on_fault))
         self._subs.append(self.bus.declare_queryable(keys.snapshot(self.bus.node),
                                                      lambda _k, _p: [self._snapshot]))
+        self._subs.append(self.bus.watch_liveliness(self._on_liveliness))
         # Liveliness last: whoever sees the token can already reach every subscription.
         self.bus.declare_token()
 
@@ -101,6 +102,15 @@ class WorldRuntime:
             self.stats.refused += 1
             log.info("refused %s for %s: %s", body.kind, body.robot,
                      self.sim.last_refusal.get(body.robot, "?"))
+
+    def _on_liveliness(self, node: str, alive: bool) -> None:
+        """A robot whose agent died lets go of what it holds and stops where it is: the
+        item lies there for another robot to pick up, instead of riding on a dead body."""
+        if alive or node not in self.sim.bodies.robots:
+            return
+        for kind in ("release", "stop"):
+            self.sim.apply(Command(robot=node, kind=kind))
+        log.info("robot %s lost: released what it held and stopped", node)
 
     def _on_fault(self, key: str, env: Envelope) -> None:
         if isinstance(env.body, Fault):

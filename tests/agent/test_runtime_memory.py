@@ -144,6 +144,8 @@ def test_a_peer_that_stays_lost_is_reported_after_the_grace_or_the_cut(net) -> N
     r1.step()
     assert "r3" in r1.core.b.alive
     r1._on_liveliness("world", True)
-    for _ in range(10):
+    r1.step()
+    assert "r3" in r1.core.b.alive  # the others' tokens may still be on their way back
+    for _ in range(100):  # (each wall reading advances 0.01 s: past the 1 s settle)
         r1.step()
     assert "r3" not in r1.core.b.alive and r1.fed["PeerLost"] == 2

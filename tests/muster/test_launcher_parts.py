@@ -45,6 +45,16 @@ def test_run_directory_layout_and_pids_round_trip(tmp_path) -> None:
     assert latest_run(tmp_path / "deep") == later
 
 
+def test_a_run_directory_that_holds_another_run_is_refused(tmp_path) -> None:
+    used = RunDir.create("smoke", tmp_path / "given")
+    (used.path / "events.jsonl").write_text("{}\n")
+    with pytest.raises(UsageError, match="not empty"):
+        RunDir.create("smoke", used.path)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert RunDir.create("smoke", empty).path == empty  # an empty one is fine
+
+
 def test_missing_run_directories_are_errors_for_people(tmp_path) -> None:
     with pytest.raises(UsageError, match="no run found under"):
         latest_run(tmp_path)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from missions.model import Box, Rect, Task, Zone
@@ -144,3 +146,32 @@ def test_a_late_copy_of_an_older_command_does_not_undo_a_newer_one():
     net.flush()
     rt.bus.poll()
     assert rt.stats.commands == 3
+
+
+def test_a_robot_whose_agent_dies_lets_go_and_stops():
+    from missions.model import Item
+    from tests.world.builders import GRIPPER
+    m = mission([("g1", GRIPPER, (5.6, 6.0)), ("g2", GRIPPER, (2.0, 8.0))],
+                items=[Item("it", (6.0, 6.0))], zones=[Zone("dock", Rect(14.0, 5.0, 16.0, 7.0))],
+                tasks=[Task("c1", "carry", (role("gripper"),), object="it", target="dock")],
+                mid="rt")
+    net = MemoryNetwork(seed=1)
+    rt = WorldRuntime(WorldSim(m, seed=1), net.bus("world", "rt"), clock=FakeClock())
+    rt.setup()
+    g1 = net.bus("g1", "rt")
+    g1.declare_token()
+    net.flush()
+    rt.run_until(0.1)
+    assert rt.sim.apply(Command(robot="g1", kind="grip", task="c1", target="it"))
+    assert rt.sim.apply(Command(robot="g1", kind="goto", task="c1", x=15.0, y=6.0))
+    rt.run_until(2.0)
+    assert rt.sim.bodies.robots["g1"].carrying == "it"
+    net.kill("g1")  # the agent process is gone: its token vanishes
+    net.flush()
+    rt.run_until(2.5)
+    body = rt.sim.bodies.robots["g1"]
+    assert body.carrying == "" or body.carrying is None
+    assert rt.sim.bodies.items["it"].held_by in ("", None)
+    at = body.last_pos
+    rt.run_until(5.0)
+    assert math.dist(at, rt.sim.bodies.robots["g1"].last_pos) < 0.1  # it stopped there
