@@ -31,6 +31,7 @@ class RobotBody:
     caps: dict[str, float]  # current ratings c(r, a); faults may degrade them
     battery: float
     speed_scale: float = 1.0
+    retired: bool = False  # its agent died: off the floor (see WorldSim.retire)
     force_scale: float = 1.0
     heading: float = 0.0
     # Last command and what the controller makes of it.

@@ -224,7 +224,7 @@ class Controller:
                 si.append(i)
                 sj.append(self.robot_index[pid])
         for rb in self.robots:
-            if rb.carrier:  # a rider is on its carrier, not in anybody's way
+            if rb.carrier or rb.retired:  # a rider is on its carrier, not in anybody's way
                 si.extend(moving)
                 sj.extend([self.robot_index[rb.id]] * len(moving))
         mask = np.zeros(n, dtype=bool)
@@ -252,7 +252,7 @@ class Controller:
         done = self.task_done
         busy = set(moving)
         idle = [i for i, rb in enumerate(self.robots)
-                if i not in busy and not (rb.carrier or rb.stopped or rb.docked)
+                if i not in busy and not (rb.carrier or rb.stopped or rb.docked or rb.retired)
                 and (rb.mode == IDLE or (rb.mode == GOTO and rb.arrived)
                      or (rb.mode in (DWELL, INSPECT, PUSH) and (rb.arrived or rb.mode == PUSH)
                          and (not rb.task or done(rb.task))))]

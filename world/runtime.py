@@ -104,13 +104,15 @@ class WorldRuntime:
                      self.sim.last_refusal.get(body.robot, "?"))
 
     def _on_liveliness(self, node: str, alive: bool) -> None:
-        """A robot whose agent died lets go of what it holds and stops where it is: the
+        """A robot whose agent died lets go of what it holds, stops and leaves the floor: the
         item lies there for another robot to pick up, instead of riding on a dead body."""
-        if alive or node not in self.sim.bodies.robots:
+        if node not in self.sim.bodies.robots:
             return
-        for kind in ("release", "stop"):
-            self.sim.apply(Command(robot=node, kind=kind))
-        log.info("robot %s lost: released what it held and stopped", node)
+        if alive:
+            self.sim.reinstate(node)
+            return
+        self.sim.retire(node)
+        log.info("robot %s lost: released what it held, stopped, left the floor", node)
 
     def _on_fault(self, key: str, env: Envelope) -> None:
         if isinstance(env.body, Fault):

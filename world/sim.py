@@ -24,7 +24,7 @@ from . import battery, faults
 from .bodies import RobotBody
 from .controller import Controller
 from .geometry import wrap_angle
-from .space import DT, BodyTable, build
+from .space import DT, RETIRED_FILTER, ROBOT_FILTER, BodyTable, build
 from .tasks import TaskBook
 
 CONTROL_EVERY = 6  # 20 Hz control at 120 Hz physics
@@ -77,6 +77,25 @@ class WorldSim:
         else:
             why = self.controller.command(rb, cmd, self.time)
         return self._outcome(cmd.robot, f"{cmd.kind}: {why}" if why else None)
+
+    def retire(self, robot: str) -> None:
+        """The robot's agent died: it lets go of what it holds, stops, and leaves the floor."""
+        rb = self.bodies.robots.get(robot)
+        if rb is None:
+            return
+        for kind in ("release", "stop"):
+            self.apply(Command(robot=robot, kind=kind))
+        rb.retired = True
+        if not rb.carrier:
+            rb.shape.filter = RETIRED_FILTER
+
+    def reinstate(self, robot: str) -> None:
+        """The robot's agent is back (revived): its body is solid again."""
+        rb = self.bodies.robots.get(robot)
+        if rb is not None and rb.retired:
+            rb.retired = False
+            if not rb.carrier:
+                rb.shape.filter = ROBOT_FILTER
 
     def inject(self, fault: Fault) -> bool:
         """Apply a fault (see `world.faults`); False (and counted) when it makes no sense."""

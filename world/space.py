@@ -34,6 +34,9 @@ CAT_WALL, CAT_OBSTACLE, CAT_ROBOT, CAT_BOX, CAT_ITEM = 1, 2, 4, 8, 16
 SOLID = CAT_WALL | CAT_OBSTACLE | CAT_ROBOT | CAT_BOX
 ROBOT_FILTER = pymunk.ShapeFilter(categories=CAT_ROBOT, mask=SOLID)
 GHOST_FILTER = pymunk.ShapeFilter(categories=CAT_ROBOT, mask=0)
+# A robot whose agent died is taken off the floor (as if towed away): nothing collides with it
+# and no controller steers around it, so it cannot wall off the item it was about to pick.
+RETIRED_FILTER = pymunk.ShapeFilter(categories=0, mask=0)
 BOX_FILTER = pymunk.ShapeFilter(categories=CAT_BOX, mask=SOLID)
 ITEM_FILTER = pymunk.ShapeFilter(categories=CAT_ITEM, mask=0)
 

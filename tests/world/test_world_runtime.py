@@ -175,3 +175,14 @@ def test_a_robot_whose_agent_dies_lets_go_and_stops():
     at = body.last_pos
     rt.run_until(5.0)
     assert math.dist(at, rt.sim.bodies.robots["g1"].last_pos) < 0.1  # it stopped there
+    # ... and left the floor: g2 drives through where it stands to pick the item up
+    item = rt.sim.bodies.items["it"].body.position
+    assert rt.sim.apply(Command(robot="g2", kind="goto", task="c1", x=at[0], y=at[1]))
+    rt.run_until(20.0)
+    assert math.dist(rt.sim.bodies.robots["g2"].last_pos, at) < 0.3
+    assert rt.sim.apply(Command(robot="g2", kind="grip", task="c1", target="it")), item
+    # a revived agent gets its body back, solid
+    net.bus("g1", "rt").declare_token()
+    net.flush()
+    rt.run_until(20.5)
+    assert not rt.sim.bodies.robots["g1"].retired
