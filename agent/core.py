@@ -62,6 +62,10 @@ class DecisionCore:
         self.controllers: dict[str, Controller] = {}  # coalition auction id -> controller
         self.queued: list[str] = []  # coalition ids joined for after the current task
         self._early: dict[str, list[tuple[str, Join | Leave]]] = {}  # before their award
+        # task -> a coalition of others that lost a conflict in our view only: if the winner
+        # turns out to be gone (its member's death reached us after the loser's award), the
+        # loser is the one working.
+        self._shadowed: dict[str, Coalition] = {}
         self._listening: set[tuple[str, str]] = set()  # (family, task) subscriptions asked for
         self._deferred: dict[str, OpenAuction] = {}  # calls for bids newer than our world view
         self._bases: dict[str, float] = {}
@@ -505,6 +509,8 @@ class DecisionCore:
             self.b.coalitions[cid] = c
             for other in [o for o in self.b.coalitions_for(aw.task) if o is not c]:
                 loser = c if self._conflict_key(c) > self._conflict_key(other) else other
+                if self.me not in loser.members:
+                    self._shadowed[aw.task] = loser
                 self._disband(loser, reason="withdrawn", announce=self.me in loser.members)
                 if loser is c:
                     self.cls.touch(aw.task)
@@ -615,7 +621,8 @@ class DecisionCore:
             self._drop_controller(c)
         if not c.members:
             c.move("disbanded", self.now)
-            self._release_if_abandoned(c.task)
+            if not self._restore_shadowed(c.task):
+                self._release_if_abandoned(c.task)
         else:
             if c.leader not in c.members:
                 c.leader = min(c.members, key=robot_sort_key)
@@ -623,6 +630,29 @@ class DecisionCore:
                 c.move("short", self.now)
         self.b.version += 1
         self.cls.touch(c.task)
+
+    def _restore_shadowed(self, task_id: str) -> bool:
+        """The coalition that won a conflict in our view died out: bring back the one it beat
+        (its robots never heard of our verdict and went on), if they are alive."""
+        old = self._shadowed.pop(task_id, None)
+        if old is None or self.b.achieved(task_id) or self.b.live_coalition(task_id):
+            return False
+        members = {r: role for r, role in old.members.items() if r in self.b.alive}
+        if not members:
+            return False
+        c = Coalition(task_id, old.auction_id, leader=min(members, key=robot_sort_key),
+                      members=members, costs=dict(old.costs), since=self.now,
+                      formed_at=old.formed_at, joined=set(old.joined) & members.keys(),
+                      ready=set(old.ready) & members.keys())
+        working = set(self.b.tasks[task_id].world_robots) & members.keys()
+        c.state = "executing" if working else "assembling"
+        if not c.complete(self._required(task_id)):
+            c.move("short", self.now)
+        self.b.ended.discard(old.auction_id)
+        self.b.coalitions[old.auction_id] = c
+        self.b.version += 1
+        self.cls.touch(task_id)
+        return True
 
     def _release_if_abandoned(self, task_id: str) -> None:
         """No coalition left for a task the world saw started: it is free to plan again."""
@@ -651,6 +681,7 @@ class DecisionCore:
                 self._emit(cmd)
 
     def _task_finished(self, task_id: str) -> None:
+        self._shadowed.pop(task_id, None)
         for aid in [a for a, ctl in self.controllers.items() if ctl.task.id == task_id]:
             self.controllers.pop(aid, None)
             if aid in self.queued:

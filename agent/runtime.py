@@ -65,10 +65,9 @@ class RuntimeConfig:
     max_poll: float = 0.05  # wall s: the loop looks at the clock at least this often
     reconcile_every: float = 5.0  # wall s between liveliness reconciliations
     snapshot_refresh: float = 1.0  # wall s: the cached snapshot is refreshed at least this often
-    # A peer's loss waits this long (wall s) before the core hears of it: when our own link to
-    # the router breaks, every token vanishes at once, the world's among them, and that is no
-    # reason to free everybody's tasks.
-    loss_grace: float = 0.05
+    # When our own link to the router breaks, every token vanishes at once, the world's among
+    # them, and that is no reason to free everybody's tasks: losses that come with the world's
+    # (in one loop turn) or while it is gone are held until it returns, or for this long.
     cut_timeout: float = 10.0  # wall s without the world before held losses count anyway
     rejoin_settle: float = 1.0  # wall s after the world's return for the peers' tokens to follow
 
@@ -110,6 +109,7 @@ class AgentRuntime:
         self._lost_at: dict[str, float] = {}  # robot -> wall time its token vanished (held)
         self._cut_since: float | None = None  # wall time the world's token vanished
         self._back_at = -math.inf  # wall time the world's token came back after a cut
+        self._cut_this_turn = False
 
     # ------------------------------------------------------------------ start-up
 
@@ -185,6 +185,8 @@ class AgentRuntime:
                 self._wake_at = math.inf
             self._next_tick = now + cfg.tick_period
             self._batch.append(Tick(now))
+        if self._cut_this_turn:
+            self._hold_losses_of_this_turn()
         self._release_losses()
         self._flush()
         wall = self.wall()
@@ -244,13 +246,17 @@ class AgentRuntime:
             kind = PeerJoined if alive else PeerLost
             self._deliver(lambda now: kind(now, node), liveliness=True)
         elif not alive:
-            self._lost_at.setdefault(node, self.wall())
+            if self._cut_since is not None:
+                self._lost_at.setdefault(node, self.wall())
+            else:  # in arrival order: what peers did about the death comes after it
+                self._deliver(lambda now: PeerLost(now, node), liveliness=True)
         elif self._lost_at.pop(node, None) is None:  # (a held loss and its return cancel out)
             self._deliver(lambda now: PeerJoined(now, node), liveliness=True)
 
     def _world_liveliness(self, alive: bool) -> None:
         if not alive:
             self._cut_since = self.wall()
+            self._cut_this_turn = True
             log.warning("%s: the world's token vanished: holding peers' losses for up to %g s "
                         "(our own link, most likely)", self.me, self.cfg.cut_timeout)
         elif self._cut_since is not None:
@@ -259,8 +265,8 @@ class AgentRuntime:
             self._resync()
 
     def _release_losses(self) -> None:
-        """Hand the core the losses that outlived the grace, unless the world is gone too (a
-        cut of our own link) and has not been gone for `cut_timeout` yet."""
+        """Hand the core the held losses once the world is back (and the others' tokens had a
+        moment to follow), or once it has been gone for `cut_timeout`."""
         if not self._lost_at:
             return
         wall = self.wall()
@@ -268,10 +274,22 @@ class AgentRuntime:
             return
         if wall - self._back_at < self.cfg.rejoin_settle:
             return  # the peers' tokens come back one by one after the world's
-        for node, at in sorted(self._lost_at.items()):
-            if wall - at >= self.cfg.loss_grace or self._cut_since is not None:
-                del self._lost_at[node]
-                self._deliver(lambda now, node=node: PeerLost(now, node), liveliness=True)
+        for node in sorted(self._lost_at):
+            self._deliver(lambda now, node=node: PeerLost(now, node), liveliness=True)
+        self._lost_at.clear()
+
+    def _hold_losses_of_this_turn(self) -> None:
+        """The world's token vanished in this turn: the robots' losses that came with it are
+        most likely our own link's, so they wait for the world too."""
+        self._cut_this_turn = False
+        wall = self.wall()
+        kept: list[Event] = []
+        for ev in self._batch:
+            if isinstance(ev, PeerLost):
+                self._lost_at.setdefault(ev.node, wall)
+            else:
+                kept.append(ev)
+        self._batch = kept
 
     def _resync(self) -> None:
         """Back from a cut: whatever was published meanwhile is lost to us, so read the

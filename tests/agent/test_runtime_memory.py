@@ -130,13 +130,11 @@ def test_a_cut_of_our_own_link_frees_nobody(net) -> None:
     assert r1.fed["Resync"] == 1  # and the snapshots were read again
 
 
-def test_a_peer_that_stays_lost_is_reported_after_the_grace_or_the_cut(net) -> None:
+def test_a_real_death_is_heard_at_once_and_one_during_a_cut_when_the_link_is_back(net) -> None:
     _, agents = started_agents(net)
     r1 = agents["r1"]
     r1._on_liveliness("r2", False)  # a real death: the world is still there
-    r1.step()
-    for _ in range(10):
-        r1.step()
+    r1.step()  # heard at once, in arrival order
     assert "r2" not in r1.core.b.alive and r1.fed["PeerLost"] == 1
     # A cut during which r3 dies: when the link returns, r3 does not, and is reported lost.
     r1._on_liveliness("world", False)
@@ -149,3 +147,17 @@ def test_a_peer_that_stays_lost_is_reported_after_the_grace_or_the_cut(net) -> N
     for _ in range(100):  # (each wall reading advances 0.01 s: past the 1 s settle)
         r1.step()
     assert "r3" not in r1.core.b.alive and r1.fed["PeerLost"] == 2
+
+
+def test_losses_that_come_just_before_the_worlds_in_one_turn_are_held_too(net) -> None:
+    _, agents = started_agents(net)
+    r1 = agents["r1"]
+    for node in ("r2", "r3", "world"):  # the burst of one cut, in another order
+        r1._on_liveliness(node, False)
+    r1.step()
+    assert r1.core.b.alive == {"r1", "r2", "r3"} and r1.fed["PeerLost"] == 0
+    for node in ("world", "r2", "r3"):
+        r1._on_liveliness(node, True)
+    for _ in range(150):
+        r1.step()
+    assert r1.core.b.alive == {"r1", "r2", "r3"} and r1.fed["PeerLost"] == 0
