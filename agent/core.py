@@ -205,6 +205,7 @@ class DecisionCore:
                 self.b.version += 1
             ts.world_robots = ev.robots
         if ev.state in ("started", "progress") and ev.robots:
+            ts.world_robots = ev.robots
             self._yield_to_working(ev.task, {r for r in ev.robots if r in self.b.alive})
         if ev.state == "blocked" and ev.reqno > 0:
             if ev.reqno > ts.reqno_hint:
@@ -223,6 +224,8 @@ class DecisionCore:
         for c in self.b.coalitions_for(task):
             if not working & c.members.keys():
                 self._disband(c, reason="withdrawn", announce=self.me in c.members)
+        if task in self._shadowed and self.b.live_coalition(task) is None:
+            self._restore_shadowed(task)
 
     def _on_message(self, sender: str, body: Body) -> None:
         match body:
@@ -638,14 +641,15 @@ class DecisionCore:
         if old is None or self.b.achieved(task_id) or self.b.live_coalition(task_id):
             return False
         members = {r: role for r, role in old.members.items() if r in self.b.alive}
-        if not members:
+        working = set(self.b.tasks[task_id].world_robots) & members.keys()
+        if not working:  # only the world's word shows they went on (or they withdrew)
+            self._shadowed[task_id] = old
             return False
         c = Coalition(task_id, old.auction_id, leader=min(members, key=robot_sort_key),
                       members=members, costs=dict(old.costs), since=self.now,
                       formed_at=old.formed_at, joined=set(old.joined) & members.keys(),
                       ready=set(old.ready) & members.keys())
-        working = set(self.b.tasks[task_id].world_robots) & members.keys()
-        c.state = "executing" if working else "assembling"
+        c.state = "executing"
         if not c.complete(self._required(task_id)):
             c.move("short", self.now)
         self.b.ended.discard(old.auction_id)

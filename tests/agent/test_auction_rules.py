@@ -170,7 +170,8 @@ def test_a_coalition_the_world_saw_working_is_never_withdrawn_for_a_newer_one():
 def test_a_coalition_beaten_only_in_our_view_comes_back_when_the_winner_was_dead():
     # r2 took the task because r3 had died, but r3's death reaches r5 after r2's award: for a
     # moment r5 prefers r3's (cheaper) coalition. Once it hears of the death, r2's is the one.
-    from agent.events import PeerLost
+    from agent.events import PeerLost, WorldTask
+    from protocol.messages import TaskEvent
     m = dwell_mission(task("t", "x", 1, 30) + task("u", "x", 1, 30), fleet="a = 5")
     r5, _ = started_core(m, "r5")
     first = Award(task="t", auction_id="t.r3.1", members=(Member_(robot="r3", cost=1.0),))
@@ -179,5 +180,9 @@ def test_a_coalition_beaten_only_in_our_view_comes_back_when_the_winner_was_dead
     r5.handle(PeerMessage(0.2, "r2", second))
     assert r5.b.live_coalition("t").auction_id == "t.r3.1"
     r5.handle(PeerLost(0.3, "r3"))
+    assert r5.b.live_coalition("t") is None  # r2 may have withdrawn as well, for all we know
+    r5.handle(WorldTask(0.5, TaskEvent(task="t", state="started", progress=0.0,
+                                       robots=("r2",)), 0.5))  # ... but the world counts it
     back = r5.b.live_coalition("t")
     assert back is not None and back.auction_id == "t.r2.1" and set(back.members) == {"r2"}
+    assert back.state == "executing"
