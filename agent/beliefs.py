@@ -156,7 +156,9 @@ class Beliefs:
                 self.ended.add(a)
         self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
         live: dict[str, Coalition] = {}
-        for c in sorted(self.coalitions.values(), key=lambda c: (c.formed_at, c.auction_id)):
+        self._ordered = sorted(self.coalitions.values(),
+                               key=lambda c: (c.formed_at, c.auction_id))
+        for c in self._ordered:
             live.setdefault(c.task, c)
         self._live = live
         self._members = None  # built on first use: most versions never need it
@@ -167,8 +169,7 @@ class Beliefs:
         self._reindex()
         if self._members is None:
             members: dict[str, list[Coalition]] = {}
-            for c in sorted(self.coalitions.values(),
-                            key=lambda c: (c.formed_at, c.auction_id)):
+            for c in self._ordered:
                 for r in c.members:
                     members.setdefault(r, []).append(c)
             self._members = members
@@ -186,7 +187,14 @@ class Beliefs:
         return c if c is not None and c.live else None
 
     def commitments(self, robot: str) -> list[Coalition]:
-        return [c for c in self._by_member().get(robot, ()) if c.live and robot in c.members]
+        self._reindex()
+        if self._members is None:  # one robot's: a scan is cheaper than the whole index
+            return [c for c in self._ordered if c.live and robot in c.members]
+        return [c for c in self._members.get(robot, ()) if c.live and robot in c.members]
+
+    def commitments_by_robot(self) -> dict[str, list[Coalition]]:
+        """Every robot's coalitions (the index, built once per version)."""
+        return self._by_member()
 
     def busy_robots(self) -> frozenset[str]:
         self._reindex()

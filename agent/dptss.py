@@ -325,8 +325,9 @@ class Dptss(Strategy):
 def _busy_with_one(b) -> list[str]:
     """Robots in exactly one live coalition (they could take a next task after it)."""
     out = []
+    index = b.commitments_by_robot()
     for r in sorted(b.busy_robots(), key=robot_sort_key):
-        if len(b.commitments(r)) == 1:
+        if len([c for c in index.get(r, ()) if c.live and r in c.members]) == 1:
             out.append(r)
     return out
 

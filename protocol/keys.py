@@ -186,6 +186,7 @@ class KeySpace:
         raise KeyError_(f"no key for body type {type(body).__name__}")
 
 
+@lru_cache(maxsize=65536)
 def parse_key(key: str) -> ParsedKey:
     """Parse a concrete v1 key; raises KeyError_ for anything outside the key space."""
     chunks = key.split("/")

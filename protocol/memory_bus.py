@@ -295,9 +295,17 @@ class MemoryBus(Bus):
             except ProtocolError as exc:
                 decoded = exc
             packet.decoded = decoded
-        env = self._inbound.accept_decoded(packet.key, decoded)
-        if env is None:
-            return 0
+        mission = self.keys.mission
+        if packet.accepted == mission:
+            # Another receiver of this mission already ran the same (pure) checks on the
+            # same key and envelope: only the count is ours to keep.
+            env = decoded
+            self.stats.received[env.type] += 1
+        else:
+            env = self._inbound.accept_decoded(packet.key, decoded)
+            if env is None:
+                return 0
+            packet.accepted = mission
         sub.handler(packet.key, env)
         return 1
 

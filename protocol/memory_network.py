@@ -36,12 +36,13 @@ MSG, LATEST, LIVE = 0, 1, 2  # kinds of the items in a bus's inbox
 class _Packet:
     """One published sample: key, bytes, and the decode verdict once a receiver computed it."""
 
-    __slots__ = ("key", "data", "decoded")
+    __slots__ = ("key", "data", "decoded", "accepted")
 
     def __init__(self, key: str, data: bytes) -> None:
         self.key = key
         self.data = data
         self.decoded: Envelope | ProtocolError | None = None
+        self.accepted: str | None = None  # mission whose inbound checks this packet passed
 
 
 @dataclass
