@@ -192,9 +192,9 @@ class Beliefs:
             return [c for c in self._ordered if c.live and robot in c.members]
         return [c for c in self._members.get(robot, ()) if c.live and robot in c.members]
 
-    def commitments_by_robot(self) -> dict[str, list[Coalition]]:
-        """Every robot's coalitions (the index, built once per version)."""
-        return self._by_member()
+    def index_commitments(self) -> None:
+        """Build the member index now: `commitments` of many robots then reads it."""
+        self._by_member()
 
     def busy_robots(self) -> frozenset[str]:
         self._reindex()

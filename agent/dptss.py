@@ -325,9 +325,9 @@ class Dptss(Strategy):
 def _busy_with_one(b) -> list[str]:
     """Robots in exactly one live coalition (they could take a next task after it)."""
     out = []
-    index = b.commitments_by_robot()
+    b.index_commitments()  # one index for all of them, rather than a scan per robot
     for r in sorted(b.busy_robots(), key=robot_sort_key):
-        if len([c for c in index.get(r, ()) if c.live and r in c.members]) == 1:
+        if len(b.commitments(r)) == 1:
             out.append(r)
     return out
 

@@ -143,9 +143,7 @@ class AgentRuntime:
     def start(self) -> None:
         """Rebuild beliefs from snapshots, start the core, feed what was held, answer
         snapshot queries."""
-        replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
-        snaps = tuple(env.body for env in replies
-                      if isinstance(env.body, Snapshot) and env.sender != self.me)
+        snaps = self._read_snapshots()
         log.info("%s: %d snapshot(s) from %s", self.me, len(snaps),
                  ", ".join(sorted(s.node for s in snaps)) or "nobody")
         held, self._held = self._held, []
@@ -291,12 +289,16 @@ class AgentRuntime:
                 kept.append(ev)
         self._batch = kept
 
+    def _read_snapshots(self) -> tuple[Snapshot, ...]:
+        """The peers' and the world's replies to `get snapshot/*` (not our own)."""
+        replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
+        return tuple(env.body for env in replies
+                     if isinstance(env.body, Snapshot) and env.sender != self.me)
+
     def _resync(self) -> None:
         """Back from a cut: whatever was published meanwhile is lost to us, so read the
         peers' and the world's snapshots again, as at a restart."""
-        replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
-        snaps = tuple(env.body for env in replies
-                      if isinstance(env.body, Snapshot) and env.sender != self.me)
+        snaps = self._read_snapshots()
         log.warning("%s: link back; %d snapshot(s) merged; peers not back yet: %s", self.me,
                     len(snaps), ", ".join(sorted(self._lost_at)) or "none")
         self._deliver(lambda now: Resync(now, snaps))
