@@ -13,6 +13,8 @@ successors, an auction or coalition change dirties its task, a death or birth di
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import networkx as nx
 
 from missions.model import Mission, Task
@@ -34,13 +36,25 @@ def can_fill(mission: Mission, task: Task, robots: list[str]) -> bool:
     types (how many of them are in `robots`): counted directly when no type can fill two roles,
     else a max-flow on that small graph.
     """
-    need = sum(r.count for r in task.roles)
-    if need > len(robots):
+    if sum(r.count for r in task.roles) > len(robots):
         return False
+    return can_fill_types(mission, task, type_counts(mission, robots))
+
+
+def type_counts(mission: Mission, robots: Iterable[str]) -> dict[str, int]:
+    """How many of `robots` there are of each robot type."""
     per_type: dict[str, int] = {}
     for r in robots:
         t = mission.robot_by_id[r].type
         per_type[t] = per_type.get(t, 0) + 1
+    return per_type
+
+
+def can_fill_types(mission: Mission, task: Task, per_type: dict[str, int]) -> bool:
+    """`can_fill` for a team given as robots per type."""
+    need = sum(r.count for r in task.roles)
+    if need > sum(per_type.values()):
+        return False
     fits = {t: [i for i, role in enumerate(task.roles) if mission.robot_types[t].has_all(role.caps)]
             for t in per_type}
     if all(len(f) <= 1 for f in fits.values()):
@@ -75,7 +89,8 @@ class Classifier:
                 self.successors[d].append(t.id)
         self.cls: dict[str, str] = {}
         self._executable: dict[str, bool] = {}
-        self._alive_seen: frozenset[str] = frozenset()
+        self._alive_seen = -1  # beliefs.alive_version the executability was computed for
+        self._alive_types: dict[str, int] = {}
         self._dirty: set[str] = set(beliefs.tasks)
         self._critical_key: tuple | None = None
         self.version = 0  # bumped whenever some task changes class
@@ -89,9 +104,9 @@ class Classifier:
         self._dirty.update(self.successors[task_id])
 
     def refresh(self) -> dict[str, str]:
-        alive = frozenset(self.b.alive)
-        if alive != self._alive_seen:
-            self._alive_seen = alive
+        if self.b.alive_version != self._alive_seen:
+            self._alive_seen = self.b.alive_version
+            self._alive_types = type_counts(self.b.mission, self.b.alive)
             self._executable.clear()
             self._dirty.update(self.b.tasks)
         for tid in self._dirty:
@@ -105,7 +120,7 @@ class Classifier:
     def executable(self, task_id: str) -> bool:
         if task_id not in self._executable:
             task = self.b.tasks[task_id].task
-            self._executable[task_id] = can_fill(self.b.mission, task, sorted(self.b.alive))
+            self._executable[task_id] = can_fill_types(self.b.mission, task, self._alive_types)
         return self._executable[task_id]
 
     def _classify(self, tid: str) -> str:

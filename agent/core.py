@@ -732,10 +732,14 @@ class DecisionCore:
         self._lead_coalitions()
         if self._listening:
             self._drop_stale_listens()
-        if not self._my_coalitions() and self.round is None and self.pending is None:
+        if self._free():
             self._select()
         self._status()
-        self._request_wakeup()
+        self._request_wakeup(self._free())
+
+    def _free(self) -> bool:
+        """In no coalition, round or bid of its own: the robot selects its next task."""
+        return not self._my_coalitions() and self.round is None and self.pending is None
 
     def _select(self) -> None:
         now = self.now
@@ -834,9 +838,11 @@ class DecisionCore:
                       auction_id=self.round.auction_id if self.round else "",
                       achieved=sum(1 for s in self.b.tasks.values() if s.achieved))
 
-    def _request_wakeup(self) -> None:
+    def _request_wakeup(self, selecting: bool) -> None:
         now = self.now
-        times = list(self.strategy.wakeups(now)) if self.started else []
+        # The strategy's times (plan starts and ends) matter only to a robot that selects: a
+        # committed one hears of its task's end, or any change to its coalition, as an event.
+        times = list(self.strategy.wakeups(now)) if self.started and selecting else []
         if self.round is not None:
             times.append(self.round.deadline)
         if self.pending is not None:

@@ -307,18 +307,23 @@ class Dptss(Strategy):
         return out
 
     def wakeups(self, now: float) -> list[float]:
-        if self.plan is None:
+        plan = self.plan
+        if plan is None:
             return []
-        grace = self.view.config.stall_grace
-        starts = {t: pt.start for t, pt in self.plan.tasks.items()}
-        stall = [max(t, starts.get(k, t)) + grace for k, t in self._idle_since.items()]
-        stall = [t for t in stall if t > now]
-        out = [pt.start for pt in self.plan.tasks.values() if pt.start > now + DUE_EPS]
-        out += [pt.finish + self.view.config.plan_tolerance * 1.01
-                for pt in self.plan.tasks.values() if pt.finish > now]
-        out += [e + self.view.config.plan_tolerance * 1.01 for e in self.plan_fixed.values()
-                if e > now]
-        out += stall
+        cfg = self.view.config
+        out = []
+        for k, t in self._idle_since.items():
+            pt = plan.tasks.get(k)
+            due = max(t, pt.start) + cfg.stall_grace if pt is not None else t + cfg.stall_grace
+            if due > now:
+                out.append(due)
+        start = plan.next_start(now + DUE_EPS)
+        if start is not None:
+            out.append(start)
+        finish = plan.next_finish(now)
+        if finish is not None:
+            out.append(finish + cfg.plan_tolerance * 1.01)
+        out += [e + cfg.plan_tolerance * 1.01 for e in self.plan_fixed.values() if e > now]
         return [min(out)] if out else []
 
 

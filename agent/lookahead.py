@@ -17,10 +17,12 @@ believe the same things compute the same schedule. Results are memoised on those
 from __future__ import annotations
 
 import hashlib
+from bisect import bisect_right
 import math
 import random
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import cached_property
 
 from missions.model import Mission, Point, Task
 
@@ -50,6 +52,24 @@ class Plan:
     makespan: float
     order: tuple[str, ...]  # rough schedule: ascending estimated start, then completion
     alive: frozenset[str]
+
+    @cached_property
+    def _starts(self) -> tuple[float, ...]:
+        return tuple(sorted(pt.start for pt in self.tasks.values()))
+
+    @cached_property
+    def _finishes(self) -> tuple[float, ...]:
+        return tuple(sorted(pt.finish for pt in self.tasks.values()))
+
+    def next_start(self, after: float) -> float | None:
+        """The first planned start strictly after `after`."""
+        i = bisect_right(self._starts, after)
+        return self._starts[i] if i < len(self._starts) else None
+
+    def next_finish(self, after: float) -> float | None:
+        """The first planned completion strictly after `after`."""
+        i = bisect_right(self._finishes, after)
+        return self._finishes[i] if i < len(self._finishes) else None
 
     def rank(self, task_id: str) -> int:
         try:
@@ -85,13 +105,24 @@ def estimated_end(b: Beliefs, task_id: str, members: tuple[str, ...], now: float
 def fixed_tasks(b: Beliefs, now: float) -> list[FixedTask]:
     """Tasks the world reports started and not yet achieved: they keep their robots until their
     estimated end. Only world facts (shared by every robot) decide what is fixed."""
-    out = []
+    return [_fixed(b, tid, now) for tid, ts in b.tasks.items()
+            if not ts.achieved and ts.started_at >= 0]
+
+
+def fixed_task_of(b: Beliefs, robot: str, now: float) -> FixedTask | None:
+    """The first of `fixed_tasks` that holds `robot` (without building the whole list)."""
+    if robot not in b.alive:
+        return None
     for tid, ts in b.tasks.items():
-        if ts.achieved or ts.started_at < 0:
-            continue
-        members = tuple(sorted((r for r in ts.world_robots if r in b.alive), key=robot_sort_key))
-        out.append(FixedTask(tid, estimated_end(b, tid, members, now), members))
-    return out
+        if not ts.achieved and ts.started_at >= 0 and robot in ts.world_robots:
+            return _fixed(b, tid, now)
+    return None
+
+
+def _fixed(b: Beliefs, task_id: str, now: float) -> FixedTask:
+    members = tuple(sorted((r for r in b.tasks[task_id].world_robots if r in b.alive),
+                           key=robot_sort_key))
+    return FixedTask(task_id, estimated_end(b, task_id, members, now), members)
 
 
 def plan_inputs(b: Beliefs, cls: Classifier, t0: float) -> tuple:

@@ -66,11 +66,11 @@ class View:
 
     def my_free_at(self, now: float) -> tuple[float, Point]:
         """When and where this robot is free: now and here, or its commitments' end."""
-        from .lookahead import fixed_tasks
+        from .lookahead import fixed_task_of
 
-        for f in fixed_tasks(self.beliefs, now):
-            if self.me in f.members:
-                return f.end, self.mission.task_end(self.beliefs.tasks[f.task].task)
+        f = fixed_task_of(self.beliefs, self.me, now)
+        if f is not None:
+            return f.end, self.mission.task_end(self.beliefs.tasks[f.task].task)
         return now, self.body.pos
 
 

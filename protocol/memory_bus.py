@@ -27,7 +27,7 @@ from .bus import (Bus, BusClosed, BusStats, LivelinessHandler, MessageHandler, Q
 from .codec import decode, encode, make_envelope
 from .errors import ProtocolError
 from .inbound import Inbound, KeyCache
-from .keyexpr import FamilyCache, check_keyexpr, intersects
+from .keyexpr import check_keyexpr, intersects
 from .keys import KeySpace, check_id
 from .memory_network import LATEST as _LATEST, LIVE as _LIVE, MSG as _MSG
 from .memory_network import MemoryNetwork, NetworkStats, _Packet
@@ -98,7 +98,6 @@ class MemoryBus(Bus):
         self._seq = itertools.count(1)
         self._inbox: deque[tuple] = deque()
         self._subs: list[_MemSubscription] = []
-        self._subs_for = FamilyCache(3)  # key -> subscriptions of this bus matching it
         self._watchers: list[_MemWatcher] = []
         self._queryables: list[_MemQueryable] = []
         self._declared: dict[str, QoS] = {}
@@ -132,7 +131,6 @@ class MemoryBus(Bus):
 
     def _subscriptions_changed(self, sub: "_MemSubscription", added: bool) -> None:
         # Only the cached routes of keys this key expression matches can change.
-        self._subs_for.drop_matching(sub.keyexpr)
         self.network._index(sub, added)
 
     def declare_token(self) -> None:
@@ -241,7 +239,6 @@ class MemoryBus(Bus):
             for item in group:
                 item.active = False
             group.clear()
-        self._subs_for.clear()
         self.network._forget(self)
 
     def _unsubscribe(self, sub: _MemSubscription) -> None:
@@ -249,21 +246,18 @@ class MemoryBus(Bus):
             self._subs.remove(sub)
         self._subscriptions_changed(sub, False)
 
-    def _matching(self, key: str) -> tuple[_MemSubscription, ...]:
-        subs = self._subs_for.get(key)
-        if subs is None:
-            subs = tuple(s for s in self._subs if intersects(s.keyexpr, key))
-            self._subs_for.set(key, subs)
-        return subs
-
-    def _arrive(self, item: object) -> int:
+    def _arrive(self, item: object, subs: tuple[_MemSubscription, ...]) -> int:
+        """`item` reaches this bus: a packet for `subs` (routed when it was sent), or a
+        liveliness change."""
         if not self._alive:
             return 0
         if type(item) is not _Packet:
             self._inbox.append(item)  # liveliness event
             return 1
         self.network.stats.delivered += 1
-        for sub in self._matching(item.key):
+        for sub in subs:
+            if not sub.active:  # undeclared while the sample was in flight
+                continue
             sub.arrived += 1
             if sub.latest_only:
                 if item.key in sub.latest:

@@ -7,8 +7,10 @@ Delivery model, per receiver (each link is independent): lost with probability `
 scheduled at now + latency (a constant, or uniform in (lo, hi)); with probability `reorder` an
 extra uniform delay in [0, reorder_window) lets later messages overtake it; with probability
 `duplicate` a second copy is scheduled with its own latency. Equal delivery times keep publish
-order. Liveliness changes are never lost and arrive after the minimum latency, behind whatever
-the dead node sent before (as over one TCP link through a router). Queries are answered
+order. A sample is routed when it is published, as a router does: it reaches the subscriptions
+that existed then (and are still declared when it lands). Liveliness changes are never lost and
+arrive after the minimum latency, behind whatever the dead node sent before (as over one TCP
+link through a router). Queries are answered
 synchronously, without latency or loss (`MemoryBus.get`).
 """
 
@@ -77,7 +79,7 @@ class MemoryNetwork:
         self._loss, self._duplicate, self._reorder = loss, duplicate, reorder
         self._reorder_window = reorder_window
         self._now = 0.0
-        self._heap: list[tuple[float, int, MemoryBus, object]] = []
+        self._heap: list[tuple[float, int, MemoryBus, object, tuple]] = []
         self._counter = itertools.count()
         self._buses: list[MemoryBus] = []  # live buses, creation order (keeps runs deterministic)
         self._routes = FamilyCache(FAMILY_CHUNK)  # key -> tuple of receiving buses
@@ -118,8 +120,8 @@ class MemoryNetwork:
             self._now = t
         heap, moved = self._heap, 0
         while heap and heap[0][0] <= t:
-            _, _, bus, item = heapq.heappop(heap)
-            moved += bus._arrive(item)
+            _, _, bus, item, subs = heapq.heappop(heap)
+            moved += bus._arrive(item, subs)
         return moved
 
     def flush(self) -> int:
@@ -127,8 +129,8 @@ class MemoryNetwork:
         does not move. Returns the number moved."""
         heap, moved = self._heap, 0
         while heap:
-            _, _, bus, item = heapq.heappop(heap)
-            moved += bus._arrive(item)
+            _, _, bus, item, subs = heapq.heappop(heap)
+            moved += bus._arrive(item, subs)
         return moved
 
     # -- nodes ---------------------------------------------------------------------------------
@@ -158,20 +160,23 @@ class MemoryNetwork:
         """Put raw bytes on `key` as an unknown publisher would (tests, fuzzing)."""
         self.stats.sent += 1
         packet = _Packet(key, data)
-        for bus in self._route(key):
-            self._schedule(bus, packet)
+        for bus, subs in self._route(key):
+            self._schedule(bus, packet, subs)
 
     # -- internals used by MemoryBus -----------------------------------------------------------
 
-    def _route(self, key: str) -> tuple["MemoryBus", ...]:
+    def _route(self, key: str) -> tuple[tuple["MemoryBus", tuple], ...]:
+        """The receivers of `key`: (bus, its subscriptions matching it), in bus creation then
+        subscription order. Computed once per key, as a router does, not once per receiver."""
         route = self._routes.get(key)
         if route is None:
             chunks = key.split("/")
             family = chunks[FAMILY_CHUNK] if len(chunks) > FAMILY_CHUNK else ""
-            hit = {id(sub.bus): sub.bus
-                   for group in (self._family_subs.get(family, ()), self._wild_subs)
+            hit = {sub for group in (self._family_subs.get(family, ()), self._wild_subs)
                    for sub in group if sub.active and intersects(sub.keyexpr, key)}
-            route = tuple(sorted(hit.values(), key=lambda b: self._order[id(b)]))
+            buses = sorted({id(sub.bus): sub.bus for sub in hit}.values(),
+                           key=lambda b: self._order[id(b)])
+            route = tuple((bus, tuple(s for s in bus._subs if s in hit)) for bus in buses)
             self._routes.set(key, route)
         return route
 
@@ -188,13 +193,13 @@ class MemoryNetwork:
 
     def _send(self, packet: _Packet) -> None:
         self.stats.sent += 1
-        for bus in self._route(packet.key):
-            self._schedule(bus, packet)
+        for bus, subs in self._route(packet.key):
+            self._schedule(bus, packet, subs)
 
     def _latency(self) -> float:
         return self._lo if self._lo == self._hi else self.rng.uniform(self._lo, self._hi)
 
-    def _schedule(self, bus: "MemoryBus", packet: _Packet) -> None:
+    def _schedule(self, bus: "MemoryBus", packet: _Packet, subs: tuple) -> None:
         rng, stats = self.rng, self.stats
         if self._loss and rng.random() < self._loss:
             stats.lost += 1
@@ -203,11 +208,11 @@ class MemoryNetwork:
         if self._reorder and rng.random() < self._reorder:
             t += rng.random() * self._reorder_window
             stats.reordered += 1
-        heapq.heappush(self._heap, (t, next(self._counter), bus, packet))
+        heapq.heappush(self._heap, (t, next(self._counter), bus, packet, subs))
         stats.scheduled += 1
         if self._duplicate and rng.random() < self._duplicate:
             heapq.heappush(self._heap,
-                           (self._now + self._latency(), next(self._counter), bus, packet))
+                           (self._now + self._latency(), next(self._counter), bus, packet, subs))
             stats.duplicated += 1
             stats.scheduled += 1
 
@@ -222,7 +227,8 @@ class MemoryNetwork:
         for bus in self._buses:
             if bus.keys.mission == mission:
                 for w in bus._watchers:
-                    heapq.heappush(self._heap, (t, next(self._counter), bus, (LIVE, w, node, alive)))
+                    heapq.heappush(self._heap,
+                                   (t, next(self._counter), bus, (LIVE, w, node, alive), ()))
 
     def _forget(self, bus: "MemoryBus") -> None:
         if bus in self._buses:

@@ -225,3 +225,25 @@ def test_messages_published_by_handlers_wait_for_a_later_poll():
     a.publish(intent(0))
     assert [a.poll(), a.poll(), a.poll()] == [1, 1, 1]  # each poll ends; no livelock
     assert costs == [0.0, 1.0, 2.0]
+
+
+def test_a_sample_reaches_the_subscriptions_declared_when_it_was_published():
+    """Routing happens at publish, as at a router: a subscription declared while the sample is
+    in flight does not get it, one undeclared in flight does not either, and a bus's matching
+    subscriptions each get it once, in declaration order."""
+    net = MemoryNetwork(seed=1, latency=0.01)
+    a, b = net.bus("r1", MISSION), net.bus("r2", MISSION)
+    got: list[str] = []
+    b.subscribe(b.keys.all(), lambda k, env: got.append("all"))
+    gone = b.subscribe(b.keys.family_all("intent"), lambda k, env: got.append("gone"))
+    b.subscribe(b.keys.family_all("intent"), lambda k, env: got.append("intent"))
+    a.publish(intent(1))
+    b.subscribe(b.keys.all(), lambda k, env: got.append("late"))
+    gone.undeclare()
+    net.deliver_due(0.01)
+    b.poll()
+    assert got == ["all", "intent"]
+    a.publish(intent(2))  # the next sample is routed to the late subscription too
+    net.deliver_due(0.02)
+    b.poll()
+    assert got == ["all", "intent", "all", "intent", "late"]
