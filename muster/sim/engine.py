@@ -7,9 +7,12 @@ a real run's monitor writes. Time jumps from event to event; one seed gives one 
 
 from __future__ import annotations
 
+import gc
 import heapq
 import itertools
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,6 +34,23 @@ from .world import SimWorld
 OBSERVER_NODE = "observer"
 MAX_TURNS_PER_INSTANT = 10_000  # a bug detector: real exchanges settle in a few turns
 SETTLE = 1.0  # sim s after the end during which messages in flight are still delivered
+
+
+GC_GEN0_THRESHOLD = 50_000
+
+
+@contextmanager
+def _fewer_collections() -> Iterator[None]:
+    """A run allocates millions of short-lived, acyclic objects (events, messages, tuples) that
+    reference counting frees; at the default threshold (700 allocations) the cyclic collector
+    keeps traversing the growing event log and caches for nothing, about a sixth of the run's
+    time. Collect less often during the run; restore the previous thresholds after."""
+    before = gc.get_threshold()
+    gc.set_threshold(GC_GEN0_THRESHOLD, *before[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*before)
 
 
 class Livelock(RuntimeError):
@@ -200,10 +220,11 @@ class Simulation:
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> SimResult:
-        self.start()
-        while self.step():
-            pass
-        return self.finish()
+        with _fewer_collections():
+            self.start()
+            while self.step():
+                pass
+            return self.finish()
 
     def start(self) -> None:
         """Everyone's liveliness, then every core's Start (a run is start, steps, finish)."""
@@ -335,4 +356,5 @@ class Simulation:
 
 def simulate(mission: Mission, options: SimOptions | None = None,
              event_log: str | Path | None = None) -> SimResult:
-    return Simulation(mission, options, event_log).run()
+    with _fewer_collections():  # (setting up a big team allocates as much as a run)
+        return Simulation(mission, options, event_log).run()

@@ -50,3 +50,24 @@ def test_kills_are_survived_and_invariants_hold():
     assert r.achieved
     assert [k["robot"] for k in r.killed] == ["r1", "r20"]
     assert check(r.events, m) == []
+
+
+def test_the_collector_runs_less_often_during_a_run_and_as_before_after(monkeypatch):
+    import gc
+
+    from agent.core import DecisionCore
+    from muster.sim import engine
+
+    seen: list[tuple[int, int, int]] = []
+    original = DecisionCore.handle_many
+
+    def spy(self, events):
+        seen.append(gc.get_threshold())
+        return original(self, events)
+
+    monkeypatch.setattr(DecisionCore, "handle_many", spy)
+    before = gc.get_threshold()
+    r = simulate(load_mission(ROOT / "missions/smoke.toml"), SimOptions(config=FAST))
+    assert r.achieved
+    assert seen and all(t[0] == engine.GC_GEN0_THRESHOLD for t in seen)
+    assert gc.get_threshold() == before
