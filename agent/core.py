@@ -593,9 +593,8 @@ class DecisionCore:
         # A coalition whose task the world already saw started (it lost a member and recruited)
         # resumes as soon as it is complete again: a late joiner cannot have heard the original
         # members' ready announcements, and need not wait for them.
-        resumed = self.b.tasks[c.task].started_at >= 0
-        if c.state != "executing" and c.complete(self._required(c.task)) and (
-                c.all_ready() or resumed):
+        if c.state != "executing" and (c.all_ready() or self.b.tasks[c.task].started_at >= 0) \
+                and c.complete(self._required(c.task)):
             c.move("executing", self.now)
             self.b.version += 1
         if c.state == "executing" and self.me in c.members:
