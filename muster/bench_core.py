@@ -16,10 +16,10 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from agent.core import STRATEGIES
 from missions.generate import random_mission
 
 from .errors import UsageError, user_errors
+from .inputs import check_strategy
 from .sim.engine import SimOptions, Simulation
 
 
@@ -55,9 +55,7 @@ def register(bench_app: typer.Typer) -> None:
         with user_errors():
             if tasks < 1 or robots < 1:
                 raise UsageError("--tasks and --robots: expected positive numbers")
-            if strategy not in STRATEGIES:
-                raise UsageError(f"--strategy {strategy!r}: expected one of "
-                                 f"{', '.join(STRATEGIES)}")
+            check_strategy(strategy)
             res = measure(tasks, robots, seed, strategy)
         t = Table(title=f"muster bench core: {tasks} tasks, {robots} robots ({strategy})")
         t.add_column("measure")

@@ -22,12 +22,12 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from agent.core import STRATEGIES
 from agent.strategy import CoreConfig
 from missions.errors import MissionError, Problem
 from missions.psplib import load_optimum_table, parse_sm, to_mission
 
 from .errors import UsageError, user_errors
+from .inputs import check_strategy
 from .sim.engine import SimOptions, simulate
 
 BENCH_CONFIG = CoreConfig(status_period=0.0, status_on_change=False)
@@ -171,9 +171,7 @@ def register(bench_app: typer.Typer) -> None:
         """
         console = Console(stderr=False)
         with user_errors():
-            if strategy not in STRATEGIES:
-                raise UsageError(f"--strategy {strategy!r}: expected one of "
-                                 f"{', '.join(STRATEGIES)}")
+            check_strategy(strategy)
             if jobs < 1:
                 raise UsageError(f"--jobs {jobs}: expected at least 1")
             if limit is not None and limit < 1:

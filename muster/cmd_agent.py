@@ -11,6 +11,7 @@ from typing import Optional
 import typer
 
 from .errors import UsageError, user_errors
+from .inputs import check_strategy
 
 LISTENING = "AGENT_LISTENING"  # subscribed, token declared; waiting for the world's clock
 READY = "AGENT_READY"  # core started (peers' snapshots merged), answering snapshot queries
@@ -49,7 +50,7 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
               robots: int | None = None, world_timeout: float = 60.0,
               log_file: Path | None = None, verbose: bool = False) -> None:
     """Load, connect, run until SIGTERM/SIGINT. Raises UsageError / MissionError."""
-    from agent.core import STRATEGIES, DecisionCore
+    from agent.core import DecisionCore
     from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
     from protocol.bus import BusError
     from protocol.zenoh_bus import ZenohBus
@@ -63,8 +64,7 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
         more = ", ..." if len(mission.robots) > 12 else ""
         raise UsageError(f"--id {robot!r}: no such robot in mission {mission.id!r} "
                          f"({known}{more}); use --robots N to resize the fleet")
-    if strategy not in STRATEGIES:
-        raise UsageError(f"--strategy {strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    check_strategy(strategy)
     core = DecisionCore(mission, robot, strategy)
     try:
         bus = ZenohBus(robot, mission.id, connect, lease_ms=1000)

@@ -46,6 +46,15 @@ def parse_kills(specs: list[str], mission: Mission) -> tuple[tuple[str, float], 
     return tuple(out)
 
 
+def check_strategy(strategy: str) -> str:
+    """`--strategy NAME`: one of the decision core's strategies."""
+    from agent.core import STRATEGIES
+
+    if strategy not in STRATEGIES:
+        raise UsageError(f"--strategy {strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    return strategy
+
+
 def check_file(path: str, what: str = "file") -> None:
     if not Path(path).exists():
         raise MissionError([Problem(path, what, "no such file")])

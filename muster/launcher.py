@@ -33,7 +33,7 @@ from .children import (Child, NotReady, free_endpoint, muster_argv, signal_group
                        stop_groups)
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, UsageError
 from .crash import crash_faults
-from .inputs import load_any, parse_kills
+from .inputs import check_strategy, load_any, parse_kills
 from .progress import make_progress
 from .run_summary import KillRecord, run_summary
 from .rundir import RunDir, RunTable
@@ -100,11 +100,7 @@ class Launcher:
 
     def _load(self) -> Mission:
         req = self.req
-        from agent.core import STRATEGIES
-
-        if req.strategy not in STRATEGIES:
-            raise UsageError(f"--strategy {req.strategy!r}: expected one of "
-                             f"{', '.join(STRATEGIES)}")
+        check_strategy(req.strategy)
         if not req.speed > 0:
             raise UsageError(f"--speed must be > 0, got {req.speed}")
         if req.timeout is not None and not req.timeout > 0:

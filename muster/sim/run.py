@@ -10,11 +10,10 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from agent.core import STRATEGIES
 from missions.dump import dumps_mission
 
 from ..errors import UsageError
-from ..inputs import load_any, parse_kills
+from ..inputs import check_strategy, load_any, parse_kills
 from .engine import SimOptions, SimResult, Simulation
 
 
@@ -36,8 +35,7 @@ class SimRequest:
 
 
 def _check(req: SimRequest) -> None:
-    if req.strategy not in STRATEGIES:
-        raise UsageError(f"--strategy {req.strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    check_strategy(req.strategy)
     for name, p in (("--loss", req.loss), ("--duplicate", req.duplicate),
                     ("--reorder", req.reorder)):
         if not 0.0 <= p <= 1.0:
