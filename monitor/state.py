@@ -39,6 +39,8 @@ TASK_STATE_DOC = {
 }
 LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
 MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
+CUT_TIMEOUT = 10.0  # wall s without the world before the robot losses held with it count
+REJOIN_SETTLE = 1.0  # wall s after the world's return for the robots' tokens to follow
 BUCKET = 0.25  # wall s per message-rate bucket
 
 
@@ -117,11 +119,21 @@ class MissionState:
         self.wall0: float | None = None
         self._world: _WorldClock | None = None
         self._buckets: deque[tuple[int, Counter[str]]] = deque()
+        # Link cuts (DESIGN.md §8): when our own link to the router drops, every token vanishes
+        # at once, the world's among them, in no particular order. A burst of robot losses
+        # waits (`_pending`) until the next message or tick; if the world's token went in the
+        # same burst, they are held (`_held`) until the world is back and the robots' tokens
+        # follow (no death), or until CUT_TIMEOUT (deaths after all).
+        self._pending: list[tuple[str, dict[str, object]]] = []
+        self._held: dict[str, dict[str, object]] = {}
+        self._cut_since: float | None = None  # wall time the world's token vanished
+        self._back_at = -1e18  # wall time the world's token came back after a cut
 
     # ================================================================== inputs
     def on_message(self, env: Envelope, wall: float) -> None:
         """One accepted message, seen at `wall`."""
         self._advance(wall)
+        self._settle_losses(wall)  # (a death before what the peers did about it)
         if env.sender == WORLD_NODE or self._world is None:
             self.sim_time = max(self.sim_time, env.sim_time)
         self._count(env.type, wall)
@@ -163,17 +175,58 @@ class MissionState:
                 robot.alive = False
 
     def on_liveliness(self, node: str, alive: bool, wall: float, **extra: object) -> None:
-        """A liveliness token appeared (alive) or vanished."""
+        """A liveliness token appeared (alive) or vanished. A robot's loss is committed at the
+        end of its burst (the next message or tick), unless the world's token vanished with it:
+        then it waits for the world (see `_held`)."""
         self._advance(wall)
         robot = self.robots.get(node)
         if robot is None:
-            (self.nodes.add if alive else self.nodes.discard)(node)
             if node == WORLD_NODE:
-                self._note("node", f"world {'up' if alive else 'gone'}",
-                           None if alive else "death")
+                self._world_liveliness(alive, wall)
+            (self.nodes.add if alive else self.nodes.discard)(node)
             return
-        robot.alive = alive
+        if not alive:
+            if self._cut_since is not None:
+                self._held.setdefault(node, extra)
+            else:
+                self._pending.append((node, extra))
+            return
+        if self._held.pop(node, None) is not None:
+            return  # back from a cut: it never died
+        if any(n == node for n, _ in self._pending):
+            self._pending = [(n, e) for n, e in self._pending if n != node]
+            return  # a flap within one burst
+        self._set_alive(node, True, extra)
+
+    def _world_liveliness(self, alive: bool, wall: float) -> None:
+        was = WORLD_NODE in self.nodes
+        self._note("node", f"world {'up' if alive else 'gone'}", None if alive else "death")
+        if not alive and was:
+            self._cut_since = wall
+            for node, extra in self._pending:
+                self._held.setdefault(node, extra)
+            self._pending = []
+        elif alive and self._cut_since is not None:
+            self._cut_since = None
+            self._back_at = wall
+
+    def _set_alive(self, node: str, alive: bool, extra: dict[str, object]) -> None:
+        self.robots[node].alive = alive
         self.observer.on_liveliness(self.sim_time, node, alive, **extra)
+
+    def _settle_losses(self, wall: float) -> None:
+        """Commit the pending losses, and the held ones once the cut is over or too long."""
+        for node, extra in self._pending:
+            self._set_alive(node, False, extra)
+        self._pending = []
+        if not self._held:
+            return
+        cut_over = self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE
+        too_long = self._cut_since is not None and wall - self._cut_since >= CUT_TIMEOUT
+        if cut_over or too_long:
+            held, self._held = self._held, {}
+            for node in sorted(held):
+                self._set_alive(node, False, held[node])
 
     def killed(self, robot: str, wall: float) -> None:
         """A fault injected by whoever runs the mission (launcher, `muster kill`)."""
@@ -221,8 +274,11 @@ class MissionState:
 
     def reconcile_alive(self, nodes: set[str], wall: float) -> None:
         """The nodes alive now (asked of the network): robots the log believed alive that are
-        gone died while nobody listened."""
+        gone died while nobody listened. Not while the world is missing from the answer (or
+        gone): that is our own link, most likely, and liveliness will tell."""
         self._advance(wall)
+        if self._cut_since is not None or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
+            return
         for robot in sorted(self.observer.alive - nodes):
             self.on_liveliness(robot, False, wall, recovered=True)
         for node in sorted(nodes):
@@ -230,14 +286,16 @@ class MissionState:
                 self.on_liveliness(node, True, wall)
             elif node not in self.robots:
                 self.nodes.add(node)
+        self._settle_losses(wall)  # one whole answer, not a burst still arriving
 
     def set_rejected(self, counts: dict[str, int]) -> None:
         """Messages the receiving bus dropped, by reason (protocol.inbound.REASONS)."""
         self.rejected = dict(counts)
 
     def tick(self, wall: float) -> None:
-        """Time passes without input: rates decay, the sim clock runs on."""
+        """Time passes without input: rates decay, the sim clock runs on, losses settle."""
         self._advance(wall)
+        self._settle_losses(wall)
 
     # ================================================================== queries
     def task_state(self, task_id: str) -> str:

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from missions.psplib import parse_sm, to_mission
 from monitor.events import EventLog
 from monitor.invariants import check
-from monitor.state import TASK_STATES, MissionState
+from monitor.state import CUT_TIMEOUT, REJOIN_SETTLE, TASK_STATES, MissionState
 from monitor.view import render
 from muster.sim.engine import SimOptions, Simulation
 from agent.strategy import CoreConfig
@@ -59,6 +59,7 @@ def test_a_death_frees_the_task_and_its_reassignment_is_flagged():
     s, w = fresh()
     s.on_message(w.env("r1", award("meet", "m1", "r1", "r2"), 1.0), W0 + 1)
     s.on_liveliness("r2", False, W0 + 2)
+    s.tick(W0 + 2)  # (a loss is committed at the end of its burst)
     assert s.robots["r2"].alive is False
     assert s.coalitions_of("meet")[0].members == {"r1"}
     assert s.feed[-1].flag == "death" and "r2" in s.feed[-1].text
@@ -69,6 +70,59 @@ def test_a_death_frees_the_task_and_its_reassignment_is_flagged():
     s.on_message(w.env("r1", leave("meet", "m1", "disband"), 4.0), W0 + 4)
     assert s.coalitions_of("meet") == [] and s.task_state("meet") == "waiting"
     assert s.observer.freed == {"meet": 4.0}  # freed again: a new award counts as reassignment
+
+
+def deaths(s: MissionState) -> list[str]:
+    return [e["robot"] for e in s.log.events if e["kind"] == "robot_dead"]
+
+
+def test_a_cut_of_our_own_link_is_not_a_team_death():
+    """All tokens vanish at once (robots before or after the world, in any order), then come
+    back: no robot_dead, and the robots stay alive in the picture."""
+    s, _ = fresh()
+    for node in ("r1", "world", "r2", "r3"):
+        s.on_liveliness(node, False, W0 + 5)
+    s.tick(W0 + 5.1)
+    s.reconcile_alive(set(), W0 + 6)  # the router unreachable: nobody answers
+    s.tick(W0 + 9)
+    assert deaths(s) == [] and all(r.alive for r in s.robots.values())
+    for node in ("world", "r2", "r1", "r3"):
+        s.on_liveliness(node, True, W0 + 9.5)
+    s.tick(W0 + 9.5 + REJOIN_SETTLE)
+    assert deaths(s) == [] and all(r.alive for r in s.robots.values())
+    assert [e for e in s.log.events if e["kind"] == "robot_alive"][3:] == []  # none again
+
+
+def test_a_robot_that_does_not_come_back_after_a_cut_died():
+    s, _ = fresh()
+    for node in ("world", "r1", "r2"):
+        s.on_liveliness(node, False, W0 + 5)
+    s.on_liveliness("world", True, W0 + 6)
+    s.on_liveliness("r1", True, W0 + 6.1)
+    s.tick(W0 + 6.2)
+    assert deaths(s) == []  # r2's token may still be on its way
+    s.tick(W0 + 6 + REJOIN_SETTLE)
+    assert deaths(s) == ["r2"] and s.robots["r2"].alive is False and s.robots["r1"].alive
+
+
+def test_held_losses_count_once_the_world_stays_away_too_long():
+    s, _ = fresh()
+    for node in ("r3", "world", "r1"):
+        s.on_liveliness(node, False, W0 + 5)
+    s.tick(W0 + 5 + CUT_TIMEOUT - 0.1)
+    assert deaths(s) == []
+    s.tick(W0 + 5 + CUT_TIMEOUT)
+    assert deaths(s) == ["r1", "r3"]
+
+
+def test_a_death_alone_counts_at_once_and_before_the_next_message():
+    s, w = fresh()
+    s.on_liveliness("r2", False, W0 + 2)
+    s.on_message(w.env("r1", award("meet", "m1", "r1", "r3"), 2.0), W0 + 2.01)
+    kinds = [e["kind"] for e in s.log.events]
+    assert deaths(s) == ["r2"] and kinds.index("robot_dead") < kinds.index("award")
+    s.reconcile_alive({"r1", "world"}, W0 + 3)  # the network's word, the world in it
+    assert deaths(s) == ["r2", "r3"]
 
 
 def test_robots_follow_status_and_world_state():
