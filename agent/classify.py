@@ -104,11 +104,7 @@ class Classifier:
         self._dirty.update(self.successors[task_id])
 
     def refresh(self) -> dict[str, str]:
-        if self.b.alive_version != self._alive_seen:
-            self._alive_seen = self.b.alive_version
-            self._alive_types = type_counts(self.b.mission, self.b.alive)
-            self._executable.clear()
-            self._dirty.update(self.b.tasks)
+        self._follow_alive()
         for tid in self._dirty:
             c = self._classify(tid)
             if self.cls.get(tid) != c:
@@ -117,7 +113,16 @@ class Classifier:
         self._dirty.clear()
         return self.cls
 
+    def _follow_alive(self) -> None:
+        """A robot born or lost changes what the team can fill: every task is reclassified."""
+        if self.b.alive_version != self._alive_seen:
+            self._alive_seen = self.b.alive_version
+            self._alive_types = type_counts(self.b.mission, self.b.alive)
+            self._executable.clear()
+            self._dirty.update(self.b.tasks)
+
     def executable(self, task_id: str) -> bool:
+        self._follow_alive()
         if task_id not in self._executable:
             task = self.b.tasks[task_id].task
             self._executable[task_id] = can_fill_types(self.b.mission, task, self._alive_types)

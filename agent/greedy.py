@@ -20,14 +20,15 @@ class Greedy(Strategy):
 
     def select(self, now: float) -> Selection | None:
         v = self.view
-        tid = self._choice(v.me, v.body.pos, now)
+        staffable = self._staffable()
+        tid = self._choice(v.me, v.body.pos, now, staffable)
         if tid is None:
             return None
         # Consistent tie-breaking: of the free robots whose own greedy choice is this task, the
         # lowest id leads its auction; the others wait for its call instead of flooding the team.
         busy = v.beliefs.busy_robots()
         same = [r for r in v.beliefs.alive if r not in busy and r != v.me
-                and self._choice(r, v.beliefs.peers[r].pos, now) == tid]
+                and self._choice(r, v.beliefs.peers[r].pos, now, staffable) == tid]
         task = v.beliefs.tasks[tid].task
         mine = (self._reach(v.me, v.body.pos, task, now), robot_sort_key(v.me))
         return Selection(tid, lead=all(
@@ -38,30 +39,30 @@ class Greedy(Strategy):
         rt = self.view.mission.robot_type(robot)
         return round(reach_time(self.view.mission, rt, pos, now, now, task), 9)
 
-    def _choice(self, robot: str, pos, now: float) -> str | None:
-        """The active task `robot` can reach soonest (ties: lower task id), among those the free
-        robots could staff right now."""
+    def _choice(self, robot: str, pos, now: float, staffable: list[str]) -> str | None:
+        """The task of `staffable` that `robot` can reach soonest (ties: lower task id)."""
         v = self.view
         rt = v.mission.robot_type(robot)
-        busy = v.beliefs.busy_robots()
-        free = sorted(r for r in v.beliefs.alive if r not in busy)
         best: tuple[float, str] | None = None
-        for tid in v.classifier.of("active") if robot == v.me else self._active_any():
+        for tid in staffable:
             task = v.beliefs.tasks[tid].task
             if robot in v.beliefs.tasks[tid].penalized or \
-                    not any(rt.has_all(r.caps) for r in task.roles) or \
-                    not can_fill(v.mission, task, free):
+                    not any(rt.has_all(r.caps) for r in task.roles):
                 continue
             c = reach_time(v.mission, rt, pos, now, now, task)
             if best is None or (c, tid) < best:
                 best = (c, tid)
         return best[1] if best else None
 
-    def _active_any(self) -> list[str]:
-        """Active tasks whoever could take them (not only this robot's suitable ones)."""
+    def _staffable(self) -> list[str]:
+        """Active tasks (whoever could take them) that the free robots could staff right now:
+        the same for every robot's choice, so computed once per selection."""
         b = self.view.beliefs
+        busy = b.busy_robots()
+        free = sorted(r for r in b.alive if r not in busy)
         return [t for t, s in b.tasks.items() if not s.achieved and not b.in_execution(t)
-                and b.deps_done(s.task) and self.view.classifier.executable(t)]
+                and b.deps_done(s.task) and self.view.classifier.executable(t)
+                and can_fill(self.view.mission, s.task, free)]
 
     def bid(self, auction: OpenAuction, now: float) -> BidDecision:
         v = self.view

@@ -27,6 +27,17 @@ def test_classes_follow_precedence_capability_and_liveness():
     assert c.refresh()["t2"] == "ineligible"
 
 
+def test_executability_follows_the_alive_set_even_before_a_refresh():
+    m = dwell_mission(task("t2", "x", 2, 2))
+    b = Beliefs(m, "r1")
+    c = Classifier(b)
+    assert not c.executable("t2")  # r1 alone
+    b.peer_joined("r2")
+    assert c.executable("t2")  # (greedy asks before anything refreshed the classes)
+    b.peer_lost("r2")
+    assert not c.executable("t2")
+
+
 def test_multi_role_tasks_need_distinct_robots():
     m = dwell_mission(
         '[[tasks]]\nid = "both"\ntype = "dwell"\nduration = 1\n'
