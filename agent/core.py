@@ -123,6 +123,7 @@ class DecisionCore:
             case Resync():
                 for snap in ev.snapshots:
                     self._merge_snapshot(snap)
+                self._resume_controllers()
             case Tick():
                 pass
         if isinstance(ev, (PeerMessage, WorldTask)):
@@ -674,6 +675,15 @@ class DecisionCore:
         if reason in ("disband", "timeout"):
             self._release_if_abandoned(c.task)
         self.cls.touch(c.task)
+
+    def _resume_controllers(self) -> None:
+        """Back from a cut: command the body again for what we are doing, since the world
+        may have stopped it meanwhile (to it, our token had vanished as at a death)."""
+        for c in self._my_coalitions():
+            ctl = self.controllers.get(c.auction_id)
+            if ctl is not None and c.auction_id not in self.queued:
+                for cmd in ctl.resume(self.body, self.now):
+                    self._emit(cmd)
 
     def _drop_controller(self, c: Coalition) -> None:
         ctl = self.controllers.pop(c.auction_id, None)

@@ -115,6 +115,20 @@ class Controller:
     def stop(self) -> list[Command]:
         return [self._cmd("stop")]
 
+    def resume(self, body: Body, now: float) -> list[Command]:
+        """The commands of the current phase again. After a cut the world may have taken the
+        robot for dead (stopped it, made it let go of what it carried): a carry whose item is
+        no longer held goes back to fetching it."""
+        if self.phase == "approach":
+            p = self.approach_point(body)
+            self.goal = p
+            return [] if self.mission.zero_travel else [self._cmd("goto", x=p[0], y=p[1])]
+        if self.phase != "work":
+            return []
+        if self.task.type == "carry" and self.step >= 2 and body.carrying != self.task.object:
+            self.step = 0
+        return self._step_commands(body, now) + self._advance(body, now)
+
     @property
     def ready(self) -> bool:
         return self.phase in ("ready", "work", "finished")

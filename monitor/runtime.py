@@ -113,6 +113,10 @@ class MonitorRuntime:
             self.bus.poll(timeout=0.1)
             now = self.clock()
             state.tick(now)
+            if state.resync_due:  # back from a cut: recover what happened meanwhile
+                state.resync_due = False
+                n = state.rebuild(fetch_snapshots(self.bus), self.clock())
+                log.warning("link back: %d record(s) recovered from snapshots", n)
             if now >= next_snap:
                 state.set_rejected(dict(self.bus.stats.rejected))
                 self._snapshot = state.to_snapshot(self.bus.node)

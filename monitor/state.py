@@ -41,6 +41,7 @@ LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # sna
 MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
 CUT_TIMEOUT = 10.0  # wall s without the world before the robot losses held with it count
 REJOIN_SETTLE = 1.0  # wall s after the world's return for the robots' tokens to follow
+LOSS_GRACE = 0.3  # wall s a robot loss waits, when nothing else arrives, for the world's to come
 BUCKET = 0.25  # wall s per message-rate bucket
 
 
@@ -119,21 +120,24 @@ class MissionState:
         self.wall0: float | None = None
         self._world: _WorldClock | None = None
         self._buckets: deque[tuple[int, Counter[str]]] = deque()
-        # Link cuts (DESIGN.md §8): when our own link to the router drops, every token vanishes
-        # at once, the world's among them, in no particular order. A burst of robot losses
-        # waits (`_pending`) until the next message or tick; if the world's token went in the
-        # same burst, they are held (`_held`) until the world is back and the robots' tokens
-        # follow (no death), or until CUT_TIMEOUT (deaths after all).
+        # Link cuts (DESIGN.md §9): when our own link to the router drops, every token vanishes
+        # at once, the world's among them, in no particular order and over a few polls. A robot
+        # loss waits (`_pending`) for the next message (the link works: the loss is real) or
+        # LOSS_GRACE; if the world's token goes meanwhile, the losses are held (`_held`) until
+        # the world is back and the robots' tokens follow (no death), or until CUT_TIMEOUT
+        # (deaths after all).
         self._pending: list[tuple[str, dict[str, object]]] = []
+        self._pending_since = 0.0  # wall time of the oldest pending loss
         self._held: dict[str, dict[str, object]] = {}
         self._cut_since: float | None = None  # wall time the world's token vanished
         self._back_at = -1e18  # wall time the world's token came back after a cut
+        self.resync_due = False  # back from a cut: the owner should `rebuild` from snapshots
 
     # ================================================================== inputs
     def on_message(self, env: Envelope, wall: float) -> None:
         """One accepted message, seen at `wall`."""
         self._advance(wall)
-        self._settle_losses(wall)  # (a death before what the peers did about it)
+        self._settle_losses(wall, linked=True)  # (a death before what the peers did about it)
         if env.sender == WORLD_NODE or self._world is None:
             self.sim_time = max(self.sim_time, env.sim_time)
         self._count(env.type, wall)
@@ -176,8 +180,8 @@ class MissionState:
 
     def on_liveliness(self, node: str, alive: bool, wall: float, **extra: object) -> None:
         """A liveliness token appeared (alive) or vanished. A robot's loss is committed at the
-        end of its burst (the next message or tick), unless the world's token vanished with it:
-        then it waits for the world (see `_held`)."""
+        next message or after LOSS_GRACE, unless the world's token vanishes meanwhile: then it
+        waits for the world (see `_held`)."""
         self._advance(wall)
         robot = self.robots.get(node)
         if robot is None:
@@ -189,6 +193,8 @@ class MissionState:
             if self._cut_since is not None:
                 self._held.setdefault(node, extra)
             else:
+                if not self._pending:
+                    self._pending_since = wall
                 self._pending.append((node, extra))
             return
         if self._held.pop(node, None) is not None:
@@ -209,20 +215,23 @@ class MissionState:
         elif alive and self._cut_since is not None:
             self._cut_since = None
             self._back_at = wall
+            self.resync_due = True  # what was published meanwhile never reached us
 
     def _set_alive(self, node: str, alive: bool, extra: dict[str, object]) -> None:
         self.robots[node].alive = alive
         self.observer.on_liveliness(self.sim_time, node, alive, **extra)
 
-    def _settle_losses(self, wall: float) -> None:
-        """Commit the pending losses, and the held ones once the cut is over or too long."""
-        for node, extra in self._pending:
-            self._set_alive(node, False, extra)
-        self._pending = []
+    def _settle_losses(self, wall: float, linked: bool = False) -> None:
+        """Commit the pending losses once a message shows our link works (`linked`) or their
+        grace is over, and the held ones once the cut is over or lasted too long."""
+        if self._pending and (linked or wall - self._pending_since >= LOSS_GRACE - 1e-9):
+            for node, extra in self._pending:
+                self._set_alive(node, False, extra)
+            self._pending = []
         if not self._held:
             return
-        cut_over = self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE
-        too_long = self._cut_since is not None and wall - self._cut_since >= CUT_TIMEOUT
+        cut_over = self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE - 1e-9
+        too_long = self._cut_since is not None and wall - self._cut_since >= CUT_TIMEOUT - 1e-9
         if cut_over or too_long:
             held, self._held = self._held, {}
             for node in sorted(held):
@@ -286,7 +295,7 @@ class MissionState:
                 self.on_liveliness(node, True, wall)
             elif node not in self.robots:
                 self.nodes.add(node)
-        self._settle_losses(wall)  # one whole answer, not a burst still arriving
+        self._settle_losses(wall, linked=True)  # one whole answer (with the world in it)
 
     def set_rejected(self, counts: dict[str, int]) -> None:
         """Messages the receiving bus dropped, by reason (protocol.inbound.REASONS)."""

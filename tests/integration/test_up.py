@@ -14,6 +14,7 @@ import pytest
 
 from monitor.invariants import check
 
+from tests.helpers.procs import start_router
 from tests.integration.uprun import (MISSIONS, Observer, assert_all_gone, finish, mission_of,
                                     muster, start_up)
 
@@ -159,6 +160,32 @@ def test_monitor_killed_and_restarted_mid_run(procs, router, tmp_path) -> None:
         assert t["start"] is not None and t["coalition"], t
     assert any(e["kind"] == "monitor_restart" for e in run.events)
     assert next(p for p in s["processes"] if p["name"] == "monitor")["revived"] == 1
+    assert check(run.events, mission_of(run_dir)) == []
+    assert_all_gone(run)
+
+
+def test_router_restarted_mid_run_loses_nobody(procs, router_proc, tmp_path) -> None:
+    """DESIGN.md §9: a router restarted. Every client loses every token at once and gets them
+    back: the team carries on, and nobody is logged dead (the monitor's cut guard)."""
+    run_dir = tmp_path / "run"
+    endpoint = router_proc.endpoint
+    up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
+                  "--router", endpoint)
+    obs = Observer(endpoint, "relay")
+    try:
+        obs.wait(lambda: len(obs.achieved()) >= 1, 60, "a first achieved task", up)
+        before = len(obs.achieved())
+        router_proc.child.kill()
+        router_proc.child.wait(5)
+        start_router(procs, endpoint)
+        obs.wait(lambda: len(obs.achieved()) > before, 60, "a task achieved after the restart",
+                 up)
+    finally:
+        obs.close()
+    run = finish(up, run_dir)
+    assert run.rc == 0, run.output
+    assert run.summary["achieved"] is True
+    assert [e for e in run.events if e["kind"] == "robot_dead"] == []
     assert check(run.events, mission_of(run_dir)) == []
     assert_all_gone(run)
 

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from missions.psplib import parse_sm, to_mission
 from monitor.events import EventLog
 from monitor.invariants import check
-from monitor.state import CUT_TIMEOUT, REJOIN_SETTLE, TASK_STATES, MissionState
+from monitor.state import CUT_TIMEOUT, LOSS_GRACE, REJOIN_SETTLE, TASK_STATES, MissionState
 from monitor.view import render
 from muster.sim.engine import SimOptions, Simulation
 from agent.strategy import CoreConfig
@@ -59,7 +59,7 @@ def test_a_death_frees_the_task_and_its_reassignment_is_flagged():
     s, w = fresh()
     s.on_message(w.env("r1", award("meet", "m1", "r1", "r2"), 1.0), W0 + 1)
     s.on_liveliness("r2", False, W0 + 2)
-    s.tick(W0 + 2)  # (a loss is committed at the end of its burst)
+    s.tick(W0 + 2 + LOSS_GRACE)  # (no message came: a loss is committed after its grace)
     assert s.robots["r2"].alive is False
     assert s.coalitions_of("meet")[0].members == {"r1"}
     assert s.feed[-1].flag == "death" and "r2" in s.feed[-1].text
@@ -77,11 +77,14 @@ def deaths(s: MissionState) -> list[str]:
 
 
 def test_a_cut_of_our_own_link_is_not_a_team_death():
-    """All tokens vanish at once (robots before or after the world, in any order), then come
-    back: no robot_dead, and the robots stay alive in the picture."""
+    """All tokens vanish at once (robots before or after the world, in any order, over several
+    polls), then come back: no robot_dead, and the robots stay alive in the picture."""
     s, _ = fresh()
-    for node in ("r1", "world", "r2", "r3"):
+    for node in ("r1", "r2"):
         s.on_liveliness(node, False, W0 + 5)
+    s.tick(W0 + 5.05)  # the world's loss comes a poll later
+    for node in ("world", "r3"):
+        s.on_liveliness(node, False, W0 + 5.1)
     s.tick(W0 + 5.1)
     s.reconcile_alive(set(), W0 + 6)  # the router unreachable: nobody answers
     s.tick(W0 + 9)
@@ -90,7 +93,23 @@ def test_a_cut_of_our_own_link_is_not_a_team_death():
         s.on_liveliness(node, True, W0 + 9.5)
     s.tick(W0 + 9.5 + REJOIN_SETTLE)
     assert deaths(s) == [] and all(r.alive for r in s.robots.values())
+    assert s.resync_due  # the monitor process then rebuilds from `get snapshot/*`
     assert [e for e in s.log.events if e["kind"] == "robot_alive"][3:] == []  # none again
+
+
+def test_what_was_achieved_during_a_cut_is_recovered_from_the_snapshots():
+    s, _ = fresh()
+    for node in ("world", "r1", "r2", "r3"):
+        s.on_liveliness(node, False, W0 + 5)
+    assert not s.resync_due
+    for node in ("world", "r1", "r2", "r3"):
+        s.on_liveliness(node, True, W0 + 6)
+    assert s.resync_due
+    world = Snapshot(node="world", role="world", time=8.0, tasks=(
+        TaskBelief(task="push-box", state="achieved", start=1.0, end=7.0),))
+    assert s.rebuild([world], W0 + 6.1) >= 1
+    done = [e for e in s.log.events if e["kind"] == "task_achieved"]
+    assert [(e["task"], e["t"], e.get("recovered")) for e in done] == [("push-box", 7.0, True)]
 
 
 def test_a_robot_that_does_not_come_back_after_a_cut_died():
@@ -121,8 +140,14 @@ def test_a_death_alone_counts_at_once_and_before_the_next_message():
     s.on_message(w.env("r1", award("meet", "m1", "r1", "r3"), 2.0), W0 + 2.01)
     kinds = [e["kind"] for e in s.log.events]
     assert deaths(s) == ["r2"] and kinds.index("robot_dead") < kinds.index("award")
+    s.on_liveliness("r1", False, W0 + 2.5)  # no traffic after it: counted after the grace
+    s.tick(W0 + 2.5 + LOSS_GRACE / 2)
+    assert deaths(s) == ["r2"]
+    s.tick(W0 + 2.5 + LOSS_GRACE)
+    assert deaths(s) == ["r2", "r1"]
+    s.on_liveliness("r1", True, W0 + 2.9)
     s.reconcile_alive({"r1", "world"}, W0 + 3)  # the network's word, the world in it
-    assert deaths(s) == ["r2", "r3"]
+    assert deaths(s) == ["r2", "r1", "r3"]
 
 
 def test_robots_follow_status_and_world_state():
