@@ -141,7 +141,7 @@ class DecisionCore:
         world event, timer or the stall fallback makes it look again)."""
         if not isinstance(ev, PeerMessage) or not isinstance(ev.body, (Award, Join, Intent)):
             return False
-        if self.round is not None or self.pending is not None or self._my_coalitions():
+        if not self._free():
             return False
         body = ev.body
         if self.waiting is not None and self.waiting[0] == body.task:

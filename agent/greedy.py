@@ -8,7 +8,7 @@ only coordination.
 from __future__ import annotations
 
 from .beliefs import OpenAuction
-from .classify import can_fill
+from .classify import can_fill_types, type_counts
 from .coalition import robot_sort_key
 from .costs import reach_time
 from .dptss import _my_role
@@ -59,10 +59,10 @@ class Greedy(Strategy):
         the same for every robot's choice, so computed once per selection."""
         b = self.view.beliefs
         busy = b.busy_robots()
-        free = sorted(r for r in b.alive if r not in busy)
+        free = type_counts(self.view.mission, (r for r in b.alive if r not in busy))
         return [t for t, s in b.tasks.items() if not s.achieved and not b.in_execution(t)
                 and b.deps_done(s.task) and self.view.classifier.executable(t)
-                and can_fill(self.view.mission, s.task, free)]
+                and can_fill_types(self.view.mission, s.task, free)]
 
     def bid(self, auction: OpenAuction, now: float) -> BidDecision:
         v = self.view

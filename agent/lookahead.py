@@ -17,9 +17,9 @@ believe the same things compute the same schedule. Results are memoised on those
 from __future__ import annotations
 
 import hashlib
-from bisect import bisect_right
 import math
 import random
+from bisect import bisect_right
 from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property

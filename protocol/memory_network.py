@@ -10,8 +10,8 @@ extra uniform delay in [0, reorder_window) lets later messages overtake it; with
 order. A sample is routed when it is published, as a router does: it reaches the subscriptions
 that existed then (and are still declared when it lands). Liveliness changes are never lost and
 arrive after the minimum latency, behind whatever the dead node sent before (as over one TCP
-link through a router). Queries are answered
-synchronously, without latency or loss (`MemoryBus.get`).
+link through a router). Queries are answered synchronously, without latency or loss
+(`MemoryBus.get`).
 """
 
 from __future__ import annotations

@@ -224,7 +224,7 @@ class Controller:
                 si.append(i)
                 sj.append(self.robot_index[pid])
         for rb in self.robots:
-            if rb.carrier or rb.retired:  # a rider is on its carrier, not in anybody's way
+            if rb.carrier or rb.retired:  # on its carrier, or off the floor: in nobody's way
                 si.extend(moving)
                 sj.extend([self.robot_index[rb.id]] * len(moving))
         mask = np.zeros(n, dtype=bool)
