@@ -242,5 +242,11 @@ class Beliefs:
         return self._free
 
     def in_execution(self, task_id: str) -> bool:
-        """'In execution' in the paper's sense: some coalition owns it or an auction is open."""
-        return self.live_coalition(task_id) is not None or task_id in self.auctions
+        """'In execution' in the paper's sense: some coalition owns it or an auction is open,
+        or the world reports live robots working on it (their coalition's award may never
+        have reached us: a link cut)."""
+        if self.live_coalition(task_id) is not None or task_id in self.auctions:
+            return True
+        ts = self.tasks[task_id]
+        return ts.started_at >= 0 and not ts.achieved and any(r in self.alive
+                                                              for r in ts.world_robots)

@@ -204,9 +204,9 @@ class DecisionCore:
             if ts.started_at < 0:
                 ts.started_at = at
                 self.b.version += 1
-            ts.world_robots = ev.robots
+            self._set_world_robots(ts, ev.robots)
         if ev.state in ("started", "progress") and ev.robots:
-            ts.world_robots = ev.robots
+            self._set_world_robots(ts, ev.robots)
             self._yield_to_working(ev.task, {r for r in ev.robots if r in self.b.alive})
         if ev.state == "blocked" and ev.reqno > 0:
             if ev.reqno > ts.reqno_hint:
@@ -215,6 +215,11 @@ class DecisionCore:
                 if c is not None and not c.complete(self._required(ev.task)):
                     c.move("short", self.now)
                 self.b.version += 1
+
+    def _set_world_robots(self, ts, robots: tuple[str, ...]) -> None:
+        if ts.world_robots != robots:
+            ts.world_robots = robots
+            self.cls.touch(ts.task.id)  # who works on it decides whether it is in execution
 
     def _yield_to_working(self, task: str, working: set[str]) -> None:
         """The world counts live robots on `task` that are in none of our coalitions for it:

@@ -216,3 +216,19 @@ def test_a_member_lost_while_assembling_is_replaced_by_a_free_robot_not_by_a_mem
     reassigned = kinds(r.events, "reassigned", task="t")
     assert reassigned and sorted(reassigned[0]["robots"]) == ["r1", "r2", "r3"]
     assert check(r.events, m) == []
+
+
+def test_a_task_the_world_sees_others_work_on_is_not_free_even_without_their_award():
+    """After a cut, a coalition's award may never have reached us; the world's word that live
+    robots work on the task keeps it out of our hands (no second coalition), until they die."""
+    from agent.events import PeerLost, Tick, WorldTask
+    from protocol.messages import Auction, TaskEvent
+
+    m = dwell_mission(task("busy", "x", 2, 50) + task("t", "x", 1, 5), fleet="a = 4")
+    core, _ = started_core(m, "r4")
+    core.handle(WorldTask(0.5, TaskEvent(task="t", state="started", progress=0.0, robots=("r3",)), 0.5))
+    assert "t" not in core.cls.of("active") and core.b.in_execution("t")
+    later = core.handle(Tick(30.0))  # far past any stall grace
+    assert not [a for a in bodies(later, Auction) if a.task == "t"]
+    core.handle(PeerLost(31.0, "r3"))
+    assert "t" in core.cls.of("active")
