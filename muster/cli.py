@@ -6,6 +6,9 @@ a message on stderr (muster.errors), never a traceback unless --verbose.
 
 from __future__ import annotations
 
+import faulthandler
+import signal
+
 import typer
 
 app = typer.Typer(
@@ -38,4 +41,7 @@ _register()
 
 
 def main() -> None:
+    # `kill -USR1 PID` prints every thread's Python stack to stderr (the process's log in a
+    # run): the one way to see where a process that does not exit is stuck.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     app()

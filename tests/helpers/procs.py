@@ -124,13 +124,36 @@ class Child:
         self.signal(signal.SIGKILL)
 
     def wait(self, timeout: float = 10.0) -> int:
-        """Wait for the child to exit; returns its exit code (negative: killed by that signal)."""
-        rc = self.popen.wait(timeout)
+        """Wait for the child to exit; returns its exit code (negative: killed by that signal).
+
+        A child still running after `timeout` fails the test with its output and, for a muster
+        process, every thread's stack (SIGUSR1 makes it print them, see muster/cli.py)."""
+        try:
+            rc = self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            raise AssertionError(f"{self.name}: still running {timeout}s later; "
+                                 f"output:\n{self._stacks()}") from None
         # Collect the last output; bounded, since a descendant may still hold the pipes open.
         deadline = time.monotonic() + 1.0
         for reader in self._readers:
             reader.join(max(0.0, deadline - time.monotonic()))
         return rc
+
+    def _stacks(self) -> str:
+        """Ask a running child for its threads' stacks; its output once they are printed."""
+        with self._cond:
+            before = len(self.stderr_lines)
+        try:
+            os.kill(self.pid, signal.SIGUSR1)
+        except ProcessLookupError:
+            return self.output()
+        deadline = time.monotonic() + 3.0
+        with self._cond:  # the dump ends with the main thread's stack, after a blank line
+            while time.monotonic() < deadline and not any(
+                    line.startswith("Current thread") for line in self.stderr_lines[before:]):
+                self._cond.wait(0.2)
+            self._cond.wait(0.3)
+        return self.output()
 
     def _read(self, stream, sink: list[str]) -> None:
         for line in iter(stream.readline, ""):

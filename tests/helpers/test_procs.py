@@ -71,3 +71,18 @@ def test_stop_all_finds_and_kills_a_leaked_grandchild():
     while any(True for _ in tagged_processes(group.tag)) and time.monotonic() < deadline:
         time.sleep(0.01)  # re-check every 10 ms until the kill has landed (bounded)
     assert list(tagged_processes(group.tag)) == []
+
+
+def test_a_muster_process_that_does_not_exit_in_time_fails_with_its_stacks():
+    group = ProcessGroup()
+    try:
+        router = group.python("-m", "muster", "router", "--listen", f"tcp/127.0.0.1:{free_port()}",
+                              ready="ROUTER_READY", name="router")
+        with pytest.raises(AssertionError, match="router: still running 0.2s later") as failed:
+            router.wait(0.2)
+        # SIGUSR1 printed every thread's stack (muster/cli.py) and did not stop the process.
+        assert "most recent call first" in str(failed.value)
+        assert "protocol/router.py" in str(failed.value)
+        assert router.popen.poll() is None
+    finally:
+        assert group.stop_all(grace=5) == []
