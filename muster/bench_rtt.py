@@ -59,7 +59,8 @@ class _Child:
         self.popen = subprocess.Popen(cmd, stdout=subprocess.PIPE, stdin=subprocess.DEVNULL,
                                       text=True, bufsize=1, start_new_session=True,
                                       env={**os.environ, "NO_COLOR": "1"})
-        self.lines: queue.SimpleQueue[str | None] = queue.SimpleQueue()
+        # queue.Queue, not SimpleQueue: see protocol/zenoh_bus.py (a signal can hang its get).
+        self.lines: queue.Queue[str | None] = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:

@@ -66,7 +66,11 @@ class ZenohBus(Bus):
         self._inbound = Inbound(self.keys, self.stats, self.node)
         self._seq = itertools.count(1)
         self._stats_lock = threading.Lock()  # replies are counted from zenoh's thread
-        self._queue: queue.SimpleQueue[tuple] = queue.SimpleQueue()
+        # Not queue.SimpleQueue: on CPython 3.11 its get(timeout) waits forever when a signal
+        # handler runs past the deadline (the remaining time goes negative, which its lock wait
+        # reads as "no timeout"). A SIGTERM at that instant hung the world process at exit.
+        # queue.Queue waits on a threading lock, which treats the negative remainder as expired.
+        self._queue: queue.Queue[tuple] = queue.Queue()
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._declared: dict[str, QoS] = {}
         self._key_cache = KeyCache(self.keys, self.node)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from protocol import messages as m
 from protocol.bus import BusError
 from protocol.zenoh_bus import ZenohBus
+from protocol.zenoh_callbacks import WAKE
 from tests.helpers.procs import REPO, free_endpoint, free_port, start_router
 
 pytestmark = pytest.mark.zenoh
@@ -153,3 +155,26 @@ def test_a_bus_process_exits_cleanly_on_sigterm(procs, router):
                          ready="CHILD_READY r6")
     child.terminate()
     assert child.wait(5) == 0
+
+
+def test_poll_returns_when_a_signal_handler_outlasts_its_timeout(router):
+    """A signal that lands in poll's wait, with a handler running past the deadline, must not
+    turn the wait into "forever": with CPython 3.11's SimpleQueue it did, and the world, whose
+    SIGTERM came at that instant, never left its loop."""
+    main = threading.get_ident()
+    with ZenohBus("n1", MISSION, router) as bus:
+        # The handler's sleep is the condition under test: it ends after poll's 50 ms deadline.
+        previous = signal.signal(signal.SIGUSR2, lambda *_: time.sleep(0.15))
+        interrupt = threading.Timer(0.01, signal.pthread_kill, (main, signal.SIGUSR2))
+        rescue = threading.Timer(5.0, bus._queue.put, ((WAKE,),))  # ends a hang, if any
+        try:
+            interrupt.start()
+            rescue.start()
+            started = time.monotonic()
+            assert bus.poll(timeout=0.05) == 0
+            elapsed = time.monotonic() - started
+        finally:
+            interrupt.cancel()
+            rescue.cancel()
+            signal.signal(signal.SIGUSR2, previous)
+    assert 0.15 <= elapsed < 2.0, elapsed
