@@ -5,15 +5,30 @@
   (or any descendant of those) is still running afterwards.
 - `router`: the endpoint (`tcp/127.0.0.1:<free port>`) of a fresh `muster router` child.
 - `router_proc`: the same router as a `RouterProc` (endpoint, zid, child) for tests that stop it.
+
+The whole run is capped at MEMORY_CAP of address space (children inherit it).
 """
 
 from __future__ import annotations
 
+import resource
 from collections.abc import Iterator
 
 import pytest
 
 from tests.helpers.procs import ProcessGroup, RouterProc, start_router
+
+# A runaway test should fail alone, with a MemoryError that names it, rather than have the
+# kernel's OOM killer end the whole run (one CI run died at 24 GiB, the test unknown). The
+# suite peaks near 300 MB of RSS; a muster child maps about 1 GB (zenoh's threads).
+MEMORY_CAP = 8 << 30
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    cap = MEMORY_CAP if hard == resource.RLIM_INFINITY else min(MEMORY_CAP, hard)
+    if soft == resource.RLIM_INFINITY or soft > cap:
+        resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
 
 
 @pytest.fixture

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import socket
+import subprocess
 import sys
 import time
 
@@ -86,3 +87,10 @@ def test_a_muster_process_that_does_not_exit_in_time_fails_with_its_stacks():
         assert router.popen.poll() is None
     finally:
         assert group.stop_all(grace=5) == []
+
+
+def test_the_suite_and_its_children_run_under_the_memory_cap():
+    from tests.conftest import MEMORY_CAP
+    done = subprocess.run([PY, "-c", "import resource; print(resource.getrlimit("
+                                     "resource.RLIMIT_AS)[0])"], capture_output=True, text=True)
+    assert 0 < int(done.stdout) <= MEMORY_CAP
