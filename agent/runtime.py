@@ -43,6 +43,7 @@ from protocol.messages import Command, Envelope, Snapshot, TaskEvent, WorldState
 from .bodyfeed import BodyFeed, ObjectFeed
 from .clock import WorldClock
 from .core import DecisionCore
+from .journal import JournalWriter
 from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Resync,
                      Start, Tick, WakeUp, WorldObjects, WorldTask)
 
@@ -80,11 +81,14 @@ class AgentRuntime:
         bus: the robot's bus (a ZenohBus in the process; any Bus works).
         config: timeouts and periods.
         wall: the wall clock (monotonic seconds), injected for tests.
+        journal: where to record every batch fed to the core (agent.journal), if anywhere.
     """
 
     def __init__(self, core: DecisionCore, bus: Bus, config: RuntimeConfig | None = None,
-                 wall: Callable[[], float] = time.monotonic) -> None:
+                 wall: Callable[[], float] = time.monotonic,
+                 journal: JournalWriter | None = None) -> None:
         self.core, self.bus = core, bus
+        self.journal = journal
         self.me = core.me
         self.cfg = config or RuntimeConfig()
         self.wall = wall
@@ -318,6 +322,8 @@ class AgentRuntime:
         batch, self._batch = self._batch, []
         for ev in batch:
             self.fed[type(ev).__name__] += 1
+        if self.journal is not None:
+            self.journal.write(self.wall(), batch)
         self._act(self.core.handle_many(batch), self.now())
 
     def _act(self, actions: list[Action], now: float) -> None:

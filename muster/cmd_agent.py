@@ -29,6 +29,9 @@ def agent(
     world_timeout: float = typer.Option(
         60.0, "--world-timeout", help="Wall seconds to wait for the world's first state."),
     log_file: Optional[Path] = typer.Option(None, "--log", help="Append this robot's log here."),
+    journal: Optional[Path] = typer.Option(
+        None, "--journal", help="Append every batch of events fed to the core here, to replay "
+                                "it offline (agent.journal)."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Info logs; tracebacks."),
 ) -> None:
     """Run one robot: its decision core fed from the bus, its body driven through cmd/<id>.
@@ -43,14 +46,17 @@ def agent(
         if not world_timeout > 0:
             raise UsageError(f"--world-timeout must be > 0, got {world_timeout}")
         run_agent(robot, mission_file, connect, strategy=strategy, robots=robots,
-                  world_timeout=world_timeout, log_file=log_file, verbose=verbose)
+                  world_timeout=world_timeout, log_file=log_file, journal=journal,
+                  verbose=verbose)
 
 
 def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: str = "dptss",
               robots: int | None = None, world_timeout: float = 60.0,
-              log_file: Path | None = None, verbose: bool = False) -> None:
+              log_file: Path | None = None, journal: Path | None = None,
+              verbose: bool = False) -> None:
     """Load, connect, run until SIGTERM/SIGINT. Raises UsageError / MissionError."""
     from agent.core import DecisionCore
+    from agent.journal import JournalWriter
     from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
     from protocol.bus import BusError
     from protocol.zenoh_bus import ZenohBus
@@ -70,7 +76,8 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
         bus = ZenohBus(robot, mission.id, connect, lease_ms=1000)
     except BusError as exc:
         raise UsageError(str(exc)) from None
-    rt = AgentRuntime(core, bus, RuntimeConfig(world_timeout=world_timeout))
+    writer = JournalWriter(journal) if journal is not None else None
+    rt = AgentRuntime(core, bus, RuntimeConfig(world_timeout=world_timeout), journal=writer)
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: rt.stop())
     try:
@@ -86,6 +93,8 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
         raise UsageError(str(exc)) from None
     finally:
         bus.close()
+        if writer is not None:
+            writer.close()
     fed = ", ".join(f"{k} {v}" for k, v in sorted(rt.fed.items()))
     _say(f"{DONE} {robot} t={rt.now():.2f} published={sum(bus.stats.published.values())} "
          f"received={sum(bus.stats.received.values())} rejected="

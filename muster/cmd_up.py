@@ -29,6 +29,9 @@ def up(
         None, "--router", help="Use this router endpoint instead of starting one."),
     ready_timeout: float = typer.Option(60.0, "--ready-timeout",
                                         help="Wall seconds for every process to come up."),
+    journal: bool = typer.Option(
+        False, "--journal", help="Every agent records the events fed to its core in "
+                                 "logs/<robot>.journal, to replay it offline."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
     """Launch a mission locally: router, monitor, world and one agent process per robot.
@@ -45,7 +48,7 @@ def up(
 
     with user_errors(verbose):
         req = UpRequest(mission, robots, strategy, speed, seed, headless, json_file, run_dir,
-                        tuple(kill), timeout, router, verbose, ready_timeout)
+                        tuple(kill), timeout, router, verbose, ready_timeout, journal)
         outcome = Launcher(req).run()
     print_outcome(outcome)
     raise typer.Exit(outcome.exit_code)

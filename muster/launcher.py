@@ -62,6 +62,7 @@ class UpRequest:
     router: str | None = None
     verbose: bool = False
     ready_timeout: float = 60.0  # wall seconds for every process to come up
+    journal: bool = False  # every agent journals its core's events to logs/<id>.journal
 
 
 @dataclass
@@ -178,7 +179,8 @@ class Launcher:
         for r in self.mission.robots:
             self._spawn(r.id, "agent", muster_argv(
                 "agent", "--id", r.id, "--mission", mission_file, "--connect", endpoint,
-                "--strategy", self.req.strategy, "--log", str(self.rd.log(r.id)), "-v"))
+                "--strategy", self.req.strategy, "--log", str(self.rd.log(r.id)), "-v",
+                *(("--journal", str(self.rd.journal(r.id))) if self.req.journal else ())))
         self._wait_tokens([r.id for r in self.mission.robots])
         if self.interrupted:
             return

@@ -128,6 +128,9 @@ class RunDir:
     def log(self, name: str) -> Path:
         return self.path / "logs" / f"{name}.log"
 
+    def journal(self, name: str) -> Path:
+        return self.path / "logs" / f"{name}.journal"
+
     # ---------------------------------------------------------------- pids.json
 
     def read_table(self) -> RunTable:

@@ -161,3 +161,42 @@ def test_losses_that_come_just_before_the_worlds_in_one_turn_are_held_too(net) -
     for _ in range(150):
         r1.step()
     assert r1.core.b.alive == {"r1", "r2", "r3"} and r1.fed["PeerLost"] == 0
+
+
+def test_a_journal_replays_to_the_same_core_across_a_revival(net, tmp_path) -> None:
+    from agent.journal import JournalWriter, read_journal, replay
+
+    world = net.bus("world", MISSION.id)
+    world.declare_queryable(world.keys.snapshot("world"), lambda k, p: [
+        Snapshot(node="world", role="world", time=5.0, tasks=())])
+    world.declare_token()
+    path = tmp_path / "r1.journal"
+    wall = ticking()
+
+    def life(t0: float, turns: int) -> AgentRuntime:
+        rt = AgentRuntime(DecisionCore(MISSION, "r1"), net.bus("r1", MISSION.id),
+                          RuntimeConfig(world_timeout=2.0), wall=wall, journal=JournalWriter(path))
+        rt.setup()
+        world.publish(world_state(t0), sim_time=t0)
+        rt.wait_world()
+        rt.start()
+        for i in range(1, turns):
+            world.publish(world_state(t0 + 0.1 * i, moved=0.05 * i), sim_time=t0 + 0.1 * i)
+            rt.step()
+        rt.journal.close()
+        rt.bus.close()
+        return rt
+
+    first, second = life(5.0, 20), life(9.0, 10)
+    lives = []
+    for _wall, _batch, actions, core in replay(MISSION, "r1", "dptss", read_journal(path)):
+        if not lives or lives[-1] is not core:
+            lives.append(core)
+    assert len(lives) == 2  # the revival's Start began a fresh core
+    for live, replayed in zip((first.core, second.core), lives):
+        assert replayed.snapshot() == live.snapshot()
+        assert replayed.b.version == live.b.version and replayed.now == live.now
+    # A record cut short (the process killed mid-write) ends the stream, it is not an error.
+    records = len(list(read_journal(path)))
+    path.write_bytes(path.read_bytes()[:-3])
+    assert len(list(read_journal(path))) == records - 1 > 0

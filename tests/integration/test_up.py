@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pytest
 
+from agent.journal import read_journal, replay
 from monitor.invariants import check
 
 from tests.helpers.procs import start_router
@@ -24,7 +25,7 @@ pytestmark = [pytest.mark.zenoh, pytest.mark.timeout(180)]
 def test_up_runs_a_mission_with_one_process_per_robot(procs, tmp_path) -> None:
     run_dir, out = tmp_path / "run", tmp_path / "summary.json"
     up = start_up(procs, run_dir, "missions/smoke.toml", "--robots", "4", "--speed", "10",
-                  "--json", str(out))
+                  "--json", str(out), "--journal")
     run = finish(up, run_dir)
     assert run.rc == 0, run.output
     s = run.summary
@@ -45,6 +46,10 @@ def test_up_runs_a_mission_with_one_process_per_robot(procs, tmp_path) -> None:
     assert len(mission_of(run_dir).robots) == 4  # resized, as run
     assert "[up] t=" in run.output and "tasks  4/4" in run.output
     assert check(run.events, mission_of(run_dir)) == []
+    # --journal: each agent's core can be rebuilt offline from what it was fed.
+    replayed = list(replay(mission_of(run_dir), "r1", "dptss",
+                           read_journal(run_dir / "logs" / "r1.journal")))
+    assert replayed and any(ts.achieved for ts in replayed[-1][3].b.tasks.values())
     assert_all_gone(run)
 
 
@@ -102,7 +107,7 @@ def test_coalition_member_killed_while_pushing_is_replaced(procs, router, tmp_pa
 def test_revived_agent_rejoins_without_undoing_achieved_tasks(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
     up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
-                  "--router", router)
+                  "--router", router, "--journal")  # the journals are there if it fails
     obs = Observer(router, "relay")
     try:
         obs.wait(lambda: obs.time >= 1.0, 60, "the run under way", up)
