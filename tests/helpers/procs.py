@@ -53,6 +53,10 @@ class ReadyTimeout(AssertionError):
     """The child did not print its readiness line in time (or exited first)."""
 
 
+class StillRunning(AssertionError):
+    """The child did not exit within the wait (the message has its output and stacks)."""
+
+
 @dataclass
 class Child:
     """A spawned process: its Popen, and every line it printed so far (stdout and stderr)."""
@@ -131,7 +135,7 @@ class Child:
         try:
             rc = self.popen.wait(timeout)
         except subprocess.TimeoutExpired:
-            raise AssertionError(f"{self.name}: still running {timeout}s later; "
+            raise StillRunning(f"{self.name}: still running {timeout}s later; "
                                  f"output:\n{self._stacks()}") from None
         # Collect the last output; bounded, since a descendant may still hold the pipes open.
         deadline = time.monotonic() + 1.0

@@ -16,8 +16,8 @@ from agent.journal import read_journal, replay
 from monitor.invariants import check
 
 from tests.helpers.procs import start_router
-from tests.integration.uprun import (MISSIONS, Observer, assert_all_gone, finish, mission_of,
-                                    muster, start_up)
+from tests.integration.uprun import (MISSIONS, Observer, agents_views, assert_all_gone, finish,
+                                    mission_of, muster, start_up)
 
 pytestmark = [pytest.mark.zenoh, pytest.mark.timeout(180)]
 
@@ -25,7 +25,7 @@ pytestmark = [pytest.mark.zenoh, pytest.mark.timeout(180)]
 def test_up_runs_a_mission_with_one_process_per_robot(procs, tmp_path) -> None:
     run_dir, out = tmp_path / "run", tmp_path / "summary.json"
     up = start_up(procs, run_dir, "missions/smoke.toml", "--robots", "4", "--speed", "10",
-                  "--json", str(out), "--journal")
+                  "--json", str(out))
     run = finish(up, run_dir)
     assert run.rc == 0, run.output
     s = run.summary
@@ -50,6 +50,8 @@ def test_up_runs_a_mission_with_one_process_per_robot(procs, tmp_path) -> None:
     replayed = list(replay(mission_of(run_dir), "r1", "dptss",
                            read_journal(run_dir / "logs" / "r1.journal")))
     assert replayed and any(ts.achieved for ts in replayed[-1][3].b.tasks.values())
+    views = agents_views(run_dir)  # what a failing run's message ends with
+    assert views.count(" batches, sim ") == 4 and "no agents' views" not in views, views
     assert_all_gone(run)
 
 
@@ -107,7 +109,7 @@ def test_coalition_member_killed_while_pushing_is_replaced(procs, router, tmp_pa
 def test_revived_agent_rejoins_without_undoing_achieved_tasks(procs, router, tmp_path) -> None:
     run_dir = tmp_path / "run"
     up = start_up(procs, run_dir, str(MISSIONS / "relay.toml"), "--speed", "3",
-                  "--router", router, "--journal")  # the journals are there if it fails
+                  "--router", router)
     obs = Observer(router, "relay")
     try:
         obs.wait(lambda: obs.time >= 1.0, 60, "the run under way", up)

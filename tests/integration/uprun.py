@@ -15,13 +15,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from agent.journal import read_journal, replay
 from missions.loader import load_mission
 from missions.model import Mission
 from monitor.events import read_events
 from muster.children import alive
 from protocol.messages import Envelope, TaskEvent, WorldState
 from protocol.zenoh_bus import ZenohBus
-from tests.helpers.procs import REPO, Child, ProcessGroup
+from tests.helpers.procs import REPO, Child, ProcessGroup, StillRunning
 
 MISSIONS = Path(__file__).parent / "missions"
 UP_EXTRA: list[str] = []
@@ -47,7 +48,7 @@ def start_up(procs: ProcessGroup, run_dir: Path, mission: str, *args: str,
              timeout: float = 60.0) -> Child:
     """`muster up MISSION --headless --run-dir DIR --timeout T ARGS...` as a child."""
     cmd = ["-m", "muster", "up", mission, "--headless", "--run-dir", str(run_dir),
-           "--timeout", f"{timeout:g}", *UP_EXTRA, *args]
+           "--timeout", f"{timeout:g}", "--journal", *UP_EXTRA, *args]
     return procs.python(*cmd, name="muster up")
 
 
@@ -55,15 +56,53 @@ def finish(child: Child, run_dir: Path, timeout: float = 90.0) -> UpRun:
     """Wait for `muster up` to exit; read its summary, pids.json and event log."""
     try:
         rc = child.wait(timeout)
-    except subprocess.TimeoutExpired:
+    except StillRunning as exc:
         child.terminate()
         child.wait(20)
-        raise AssertionError(f"muster up did not finish in {timeout} s:\n{child.output()}")
+        raise AssertionError(f"muster up did not finish in {timeout} s:\n{exc}\n"
+                             f"{agents_views(run_dir)}") from None
     summary = json.loads((run_dir / "summary.json").read_text())
     table = json.loads((run_dir / "pids.json").read_text())
     events = read_events(run_dir / "events.jsonl") if (run_dir / "events.jsonl").exists() \
         else []
-    return UpRun(rc, run_dir, summary, table, events, child.output())
+    output = child.output()
+    if rc != 0:
+        output += "\n" + agents_views(run_dir, summary.get("strategy", "dptss"))
+    return UpRun(rc, run_dir, summary, table, events, output)
+
+
+def agents_views(run_dir: Path, strategy: str = "dptss") -> str:
+    """What each agent believed about the tasks left, rebuilt from its journal (start_up runs
+    every agent with --journal): the part of a failed run's story no log holds."""
+    try:
+        return _agents_views(run_dir, strategy)
+    except Exception as exc:  # a diagnosis must never hide the failure it is for
+        return f"(no agents' views: {type(exc).__name__}: {exc})"
+
+
+def _agents_views(run_dir: Path, strategy: str) -> str:
+    mission = mission_of(run_dir)
+    lines = ["--- each agent's last view of the tasks left (replayed from its journal) ---"]
+    for robot in (r.id for r in mission.robots):
+        path = run_dir / "logs" / f"{robot}.journal"
+        core, batches = None, 0
+        for _wall, _batch, _actions, core in replay(mission, robot, strategy,
+                                                     read_journal(path)):
+            batches += 1
+        if core is None:
+            continue
+        b, classes = core.b, core.cls.refresh()
+        lines.append(f"{robot}: {batches} batches, sim {core.now:.2f}, free {core._free()}, "
+                     f"alive {','.join(sorted(b.alive))}, selects {core.strategy.select(core.now)}")
+        for tid, ts in b.tasks.items():
+            if ts.achieved:
+                continue
+            c = b.live_coalition(tid)
+            lines.append(f"  {tid}: {classes.get(tid)}; coalition "
+                         f"{f'{c.leader} {c.state}' if c else '-'}; auctions "
+                         f"{sorted(b.auctions.get(tid, {}))}; started {ts.started_at:.2f}; "
+                         f"world robots {','.join(ts.world_robots) or '-'}")
+    return "\n".join(lines)
 
 
 def assert_all_gone(run: UpRun, extra: tuple[int, ...] = ()) -> None:
