@@ -62,6 +62,7 @@ class DecisionCore:
         self.controllers: dict[str, Controller] = {}  # coalition auction id -> controller
         self.queued: list[str] = []  # coalition ids joined for after the current task
         self._early: dict[str, list[tuple[str, Join | Leave]]] = {}  # before their award
+        self._ready_said: dict[str, float] = {}  # coalition id -> when we last said ready
         # task -> a coalition of others that lost a conflict in our view only: if the winner
         # turns out to be gone (its member's death reached us after the loser's award), the
         # loser is the one working.
@@ -501,9 +502,7 @@ class DecisionCore:
                 grown.move("assembling", self.now)
             c = grown
             if self.me in c.members and self.me in c.ready and c.auction_id in self.controllers:
-                # The newcomers could not hear our earlier ready: say it again for them.
-                self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me],
-                                ready=True))
+                self._say_ready(c)  # the newcomers could not hear our earlier ready
         elif aw.coalition and self.b.known_coalition(aw.coalition):
             return  # completes a coalition that is gone already
         else:
@@ -566,16 +565,33 @@ class DecisionCore:
                 self._emit(cmd)
         if c.state == "awarded":
             c.move("assembling", self.now)
-        ready = ctl.ready and c.auction_id not in self.queued
-        if ready:
+        if ctl.ready and c.auction_id not in self.queued:
             c.ready.add(self.me)
-        self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me],
-                        ready=ready))
+            self._say_ready(c)
+        else:
+            self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me],
+                            ready=False))
 
     def _announce_ready(self, c: Coalition) -> None:
         c.ready.add(self.me)
-        self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me], ready=True))
+        self._say_ready(c)
         self._maybe_start(c)
+
+    def _say_ready(self, c: Coalition) -> None:
+        self._ready_said[c.auction_id] = self.now
+        self._emit(Join(task=c.task, auction_id=c.auction_id, role=c.members[self.me], ready=True))
+
+    def _repeat_ready(self) -> None:
+        """Say ready again in every coalition the world has not yet seen start: a member that
+        missed our join (it subscribed to the task's joins after we said it) waits for it."""
+        said = self._ready_said
+        mine = {c.auction_id: c for c in self._my_coalitions()}
+        for aid in list(said):
+            c = mine.get(aid)
+            if c is None or self.me not in c.ready or self.b.tasks[c.task].started_at >= 0:
+                del said[aid]
+            elif self.now - said[aid] >= self.config.join_repeat:
+                self._say_ready(c)
 
     def _on_join(self, sender: str, j: Join) -> None:
         c = self.b.coalitions.get(j.auction_id)
@@ -744,6 +760,8 @@ class DecisionCore:
             self._answer_deferred()
         self._expire_auctions()
         self._lead_coalitions()
+        if self._ready_said:
+            self._repeat_ready()
         if self._listening:
             self._drop_stale_listens()
         if self._free():
@@ -868,6 +886,7 @@ class DecisionCore:
                   for per in self.b.auctions.values() for oa in per.values()
                   if oa.auctioneer != self.me]
         times += [ctl.wake_at for ctl in self.controllers.values() if ctl.wake_at is not None]
+        times += [t + self.config.join_repeat for t in self._ready_said.values()]
         if self.config.status_period > 0:
             times.append(self._next_status)
         for t, _ in self.backoff.values():

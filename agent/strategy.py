@@ -40,6 +40,9 @@ class CoreConfig:
     award_timeout: float = 2.0  # s: a bidder forgets its bid if no award came by then
     quiet_after: float = 0.5  # s in a coalition after which a robot stops answering no-bids
     lead_grace: float = 0.5  # s: a non-lead waits this long for the lead's auction
+    # s: a ready member repeats its ready join this often until the world sees the task
+    # started (a member that subscribed to the joins late, or lost one, would wait forever)
+    join_repeat: float = 2.0
     retry_backoff: float = 0.1  # s: after a round that could not fill its roles ...
     retry_period: float = 2.0  # s: ... retried sooner only if beliefs changed meanwhile
     recruit_timeout: float = 10.0  # s: a short coalition disbands after this long

@@ -232,3 +232,29 @@ def test_a_task_the_world_sees_others_work_on_is_not_free_even_without_their_awa
     assert not [a for a in bodies(later, Auction) if a.task == "t"]
     core.handle(PeerLost(31.0, "r3"))
     assert "t" in core.cls.of("active")
+
+
+def test_a_ready_member_says_it_again_until_the_world_sees_the_task_start():
+    """A member that subscribed to a task's joins after a peer said ready would wait for that
+    peer for ever (the synchronised start never comes): ready is repeated every join_repeat s
+    until the world reports the task started."""
+    from agent.events import PeerMessage, Tick, WorldTask
+    from protocol.messages import Auction, Bid, Join, TaskEvent
+
+    m = dwell_mission(task("t", "x", 2, 5), fleet="a = 2")
+    core, first = started_core(m, "r1")
+    auction = next(b for b in bodies(first, Auction))
+    awarded = core.handle(PeerMessage(0.1, "r2", Bid(task="t", auction_id=auction.auction_id,
+                                                      role=0, cost=1.0)))
+    assert [j.ready for j in bodies(awarded, Join)] == [True]
+    repeat = core.config.join_repeat
+
+    def joins_at(t: float) -> list[Join]:
+        return bodies(core.handle(Tick(t)), Join)
+
+    assert joins_at(0.1 + repeat / 2) == []
+    again = joins_at(0.1 + repeat + 0.01)  # r2 never said ready: r1 says it again
+    assert [(j.auction_id, j.ready) for j in again] == [(auction.auction_id, True)]
+    core.handle(WorldTask(2.5, TaskEvent(task="t", state="started", progress=0.0,
+                                         robots=("r1", "r2")), 2.5))
+    assert joins_at(0.1 + 3 * repeat) == []  # the world saw it start: nothing left to say

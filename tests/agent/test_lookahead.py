@@ -106,3 +106,30 @@ def test_plans_are_shared_by_robots_with_the_same_beliefs():
     b, _ = started_core(m, m.robots[-1].id)
     pa, pb = a.strategy.current_plan(0.0), b.strategy.current_plan(0.0)
     assert pa.tasks == pb.tasks and pa.order == pb.order
+
+
+def test_the_stall_fallback_honours_a_hold_once_not_every_re_plan_that_postpones_it():
+    """Robots whose plans each give an idle task to another re-plan when its start passes,
+    and each re-plan puts the start later: measured from the newest plan, the task would never
+    be stalled long enough for the fallback. The hold counts as first planned."""
+    from dataclasses import replace
+
+    from agent.core import DecisionCore
+    from agent.events import PeerJoined
+    from agent.lookahead import Plan, PlannedTask
+    from tests.agent.agent_kit import QUIET, dwell_mission, task
+
+    m = dwell_mission(task("t", "x", 1, 5), fleet="a = 2")
+    core = DecisionCore(m, "r1", "dptss", QUIET)
+    core.handle(PeerJoined(0.0, "r2"))  # (not started: the test drives the strategy itself)
+    st = core.strategy
+    held = Plan(made_at=0.0, mode="robots", tasks={"t": PlannedTask("t", 1.0, 6.0, ("r2",))},
+                makespan=6.0, order=("t",), alive=frozenset({"r1", "r2"}))
+    st.current_plan = lambda now: held
+    assert st._unstick(0.5) is None and st._unstick(2.0) is None  # held back until 1.0
+    grace = core.config.stall_grace
+    # A re-plan moved the start past now: still stalled since the first hold.
+    postponed = replace(held, tasks={"t": replace(held.tasks["t"], start=1.0 + 2 * grace)})
+    st.current_plan = lambda now: postponed
+    sel = st._unstick(1.0 + grace)
+    assert sel is not None and sel.task == "t"
