@@ -59,11 +59,11 @@ class Dptss(Strategy):
         self.replans = 0
         self._assign_key: tuple | None = None
         self._holds_key: tuple | None = None
-        self._idle_since: dict[str, float] = {}  # active tasks nobody took, since when
-        # The planned start of each of those when first seen idle: the look-ahead may hold a
-        # task back on purpose, once. Re-plans that keep postponing it do not hold it again,
-        # or robots whose plans each give it to another would wait for each other forever.
-        self._held_until: dict[str, float] = {}
+        # Active tasks nobody took -> when they should have been started: when first seen idle,
+        # or the plan's start then if later (the look-ahead may hold a task back on purpose,
+        # once). Re-plans that keep postponing it do not hold it again, or robots whose plans
+        # each give it to another would wait for each other forever.
+        self._due_at: dict[str, float] = {}
         self._assign: Assignment | None = None
 
     # ------------------------------------------------------------------ the rough schedule
@@ -211,16 +211,15 @@ class Dptss(Strategy):
         view (ties to the lower id), as a rough schedule without look-ahead would do."""
         v, b = self.view, self.view.beliefs
         active = [t for t in v.classifier.of("active")]
-        idle, held = self._idle_since, self._held_until
-        for t in list(idle):
+        due = self._due_at
+        for t in list(due):
             if t not in active:
-                del idle[t]
-                held.pop(t, None)
+                del due[t]
         plan = self.current_plan(now)
         for t in active:
-            idle.setdefault(t, now)
-            held.setdefault(t, plan.tasks[t].start if t in plan.tasks else now)
-        stuck = [t for t in active if now - self._due(t) >= v.config.stall_grace]
+            if t not in due:
+                due[t] = max(now, plan.tasks[t].start) if t in plan.tasks else now
+        stuck = [t for t in active if now - due[t] >= v.config.stall_grace]
         if not stuck:
             return None
         tid = min(stuck, key=lambda t: (plan.rank(t), t))
@@ -237,10 +236,6 @@ class Dptss(Strategy):
         if v.me not in able:
             return None
         return Selection(tid, lead=min(able, key=soonest) == v.me)
-
-    def _due(self, task: str) -> float:
-        """When an idle active task should have been started: once idle, and past the hold."""
-        return max(self._idle_since[task], self._held_until[task])
 
     def _capacity_allows(self, tid: str, critical: list[tuple[str, float]]) -> bool:
         """Algorithm 2: keep the battery needed by this robot's critical tasks in reserve."""
@@ -318,11 +313,7 @@ class Dptss(Strategy):
         if plan is None:
             return []
         cfg = self.view.config
-        out = []
-        for k in self._idle_since:
-            due = self._due(k) + cfg.stall_grace
-            if due > now:
-                out.append(due)
+        out = [t + cfg.stall_grace for t in self._due_at.values() if t + cfg.stall_grace > now]
         start = plan.next_start(now + DUE_EPS)
         if start is not None:
             out.append(start)

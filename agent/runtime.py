@@ -43,9 +43,9 @@ from protocol.messages import Command, Envelope, Snapshot, TaskEvent, WorldState
 from .bodyfeed import BodyFeed, ObjectFeed
 from .clock import WorldClock
 from .core import DecisionCore
-from .journal import JournalWriter
 from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Resync,
                      Start, Tick, WakeUp, WorldObjects, WorldTask)
+from .journal import JournalWriter
 
 log = logging.getLogger("muster.agent")
 

@@ -152,7 +152,7 @@ class Child:
         except ProcessLookupError:
             return self.output()
         deadline = time.monotonic() + 3.0
-        with self._cond:  # the dump ends with the main thread's stack, after a blank line
+        with self._cond:  # wait for the dump's "Current thread" header, then for the rest
             while time.monotonic() < deadline and not any(
                     line.startswith("Current thread") for line in self.stderr_lines[before:]):
                 self._cond.wait(0.2)

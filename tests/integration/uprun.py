@@ -20,6 +20,7 @@ from missions.loader import load_mission
 from missions.model import Mission
 from monitor.events import read_events
 from muster.children import alive
+from muster.rundir import RunDir
 from protocol.messages import Envelope, TaskEvent, WorldState
 from protocol.zenoh_bus import ZenohBus
 from tests.helpers.procs import REPO, Child, ProcessGroup, StillRunning
@@ -84,7 +85,9 @@ def _agents_views(run_dir: Path, strategy: str) -> str:
     mission = mission_of(run_dir)
     lines = ["--- each agent's last view of the tasks left (replayed from its journal) ---"]
     for robot in (r.id for r in mission.robots):
-        path = run_dir / "logs" / f"{robot}.journal"
+        path = RunDir(run_dir).journal(robot)
+        if not path.exists():  # (an agent that never started: the others still tell)
+            continue
         core, batches = None, 0
         for _wall, _batch, _actions, core in replay(mission, robot, strategy,
                                                      read_journal(path)):
