@@ -74,6 +74,9 @@ class DecisionCore:
         # turns out to be gone (its member's death reached us after the loser's award), the
         # loser is the one working.
         self._shadowed: dict[str, Coalition] = {}
+        # coalition id -> members we removed from it because their token vanished: one of
+        # them back with a snapshot that still holds it was cut off, not dead (_back_in)
+        self._lost_from: dict[str, set[str]] = {}
         self.watch = StallWatch(mission, rt.speed, self.config.stall_after)
         self._radius = rt.radius
         self._parked: tuple[float, float] | None = None  # the last parking spot it went to
@@ -282,6 +285,7 @@ class DecisionCore:
             return
         for c in list(self.b.coalitions.values()):
             if c.live and node in c.members:
+                self._lost_from.setdefault(c.auction_id, set()).add(node)
                 self._remove_member(c, node)
         for task in list(self.b.auctions):
             for aid, oa in list(self.b.auctions[task].items()):
@@ -1064,6 +1068,26 @@ class DecisionCore:
         return Snapshot(node=self.me, role="agent", time=max(0.0, self.now), tasks=tuple(tasks),
                         alive=tuple(sorted(self.b.alive)), status=(self.status(),))
 
+    def _back_in(self, node: str, tb: TaskBelief) -> bool:
+        """`node`, counted lost while in coalition `tb.auction_id`, is back and its own
+        snapshot says it still works that task (its link was cut, not its life): the
+        coalition is revived where it had ended, or the member put back where it lives on."""
+        if node not in self._lost_from.get(tb.auction_id, ()) or node not in self.b.alive \
+                or tb.state not in ("assembling", "executing"):
+            return False
+        self._lost_from[tb.auction_id].discard(node)
+        c = self.b.coalitions.get(tb.auction_id)
+        if c is None or not c.live:
+            self.b.ended.discard(tb.auction_id)
+            return True
+        role = next(m.role for m in tb.coalition if m.robot == node)
+        c.members[node] = role
+        if c.state == "short" and c.complete(self._required(c.task)):
+            c.move("assembling", self.now)
+        self.b.version += 1
+        self.cls.touch(c.task)
+        return False  # it lives on, with its member back: nothing to add
+
     def _merge_snapshot(self, snap: Snapshot) -> None:
         for tb in snap.tasks:
             if tb.task not in self.b.tasks:
@@ -1076,9 +1100,12 @@ class DecisionCore:
             if tb.start >= 0 and ts.started_at < 0:
                 ts.started_at = tb.start
             members = {m.robot: m.role for m in tb.coalition if m.robot != self.me}
-            if not (tb.auction_id and members and snap.role == "agent") \
-                    or self.b.known_coalition(tb.auction_id):
+            if not (tb.auction_id and members and snap.role == "agent"):
                 continue
+            if self.b.known_coalition(tb.auction_id):
+                if not self._back_in(snap.node, tb):
+                    continue  # a coalition we know ended is not revived from a stale view
+                members = {r: ro for r, ro in members.items() if r in self.b.alive}
             held = self.b.live_coalition(tb.task)
             if held is not None and tb.state not in ("assembling", "executing"):
                 continue

@@ -71,8 +71,10 @@ class RuntimeConfig:
     snapshot_refresh: float = 1.0  # wall s: the cached snapshot is refreshed at least this often
     # When our own link to the router breaks, every token vanishes at once, the world's among
     # them, and that is no reason to free everybody's tasks: losses that come with the world's
-    # (in one loop turn) or while it is gone are held until it returns, or for this long.
-    cut_timeout: float = 10.0  # wall s without the world before held losses count anyway
+    # (in one loop turn) or while it is gone are held until it returns, however long that
+    # takes: counting them after a bound freed the tasks of a team that was working them
+    # (50 robots: a 12 s cut, and a second coalition pushed a box another was pushing), while
+    # nothing can be executed without the world anyway.
     rejoin_settle: float = 1.0  # wall s after the world's return for the peers' tokens to follow
 
 
@@ -257,27 +259,28 @@ class AgentRuntime:
             else:  # in arrival order: what peers did about the death comes after it
                 self._deliver(lambda now: PeerLost(now, node), liveliness=True)
         elif self._lost_at.pop(node, None) is None:  # (a held loss and its return cancel out)
+            was_lost = node not in self.core.b.alive
             self._deliver(lambda now: PeerJoined(now, node), liveliness=True)
+            if was_lost:
+                self._read_peer(node)
 
     def _world_liveliness(self, alive: bool) -> None:
         if not alive:
             self._cut_since = self.wall()
             self._cut_this_turn = True
-            log.warning("%s: the world's token vanished: holding peers' losses for up to %g s "
-                        "(our own link, most likely)", self.me, self.cfg.cut_timeout)
+            log.warning("%s: the world's token vanished: holding peers' losses until it is "
+                        "back (our own link, most likely)", self.me)
         elif self._cut_since is not None:
             self._cut_since = None
             self._back_at = self.wall()
             self._resync()
 
     def _release_losses(self) -> None:
-        """Hand the core the held losses once the world is back (and the others' tokens had a
-        moment to follow), or once it has been gone for `cut_timeout`."""
-        if not self._lost_at:
+        """Hand the core the held losses once the world is back and the others' tokens had a
+        moment to follow."""
+        if not self._lost_at or self._cut_since is not None:
             return
         wall = self.wall()
-        if self._cut_since is not None and wall - self._cut_since < self.cfg.cut_timeout:
-            return
         if wall - self._back_at < self.cfg.rejoin_settle:
             return  # the peers' tokens come back one by one after the world's
         for node in sorted(self._lost_at):
@@ -302,6 +305,16 @@ class AgentRuntime:
         replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
         return tuple(env.body for env in replies
                      if isinstance(env.body, Snapshot) and env.sender != self.me)
+
+    def _read_peer(self, node: str) -> None:
+        """A robot we counted lost is back (its link was cut, not its life): it may still
+        work the task we freed when it vanished, so its own snapshot goes to the core, which
+        settles two coalitions of one task by the crossing rule."""
+        replies = self.bus.get(self.bus.keys.snapshot(node), timeout=self.cfg.snapshot_timeout)
+        snaps = tuple(env.body for env in replies
+                      if isinstance(env.body, Snapshot) and env.sender == node)
+        if snaps:
+            self._deliver(lambda now: Resync(now, snaps))
 
     def _resync(self) -> None:
         """Back from a cut: whatever was published meanwhile is lost to us, so read the

@@ -41,7 +41,6 @@ TASK_STATE_DOC = {
 }
 LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
 MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
-CUT_TIMEOUT = 10.0  # wall s without the world before the robot losses held with it count
 REJOIN_SETTLE = 1.0  # wall s after the world's return for the robots' tokens to follow
 LOSS_GRACE = 0.3  # wall s a robot loss waits, when nothing else arrives, for the world's to come
 BUCKET = 0.25  # wall s per message-rate bucket
@@ -128,8 +127,8 @@ class MissionState:
         # at once, the world's among them, in no particular order and over a few polls. A robot
         # loss waits (`_pending`) for the next message (the link works: the loss is real) or
         # LOSS_GRACE; if the world's token goes meanwhile, the losses are held (`_held`) until
-        # the world is back and the robots' tokens follow (no death), or until CUT_TIMEOUT
-        # (deaths after all).
+        # the world is back and the robots' tokens follow (no death), however long the world
+        # stays away (counting them after a bound logged a 12 s cut as the team's deaths).
         self._pending: list[tuple[str, dict[str, object]]] = []
         self._pending_since = 0.0  # wall time of the oldest pending loss
         self._held: dict[str, dict[str, object]] = {}
@@ -231,16 +230,14 @@ class MissionState:
 
     def _settle_losses(self, wall: float, linked: bool = False) -> None:
         """Commit the pending losses once a message shows our link works (`linked`) or their
-        grace is over, and the held ones once the cut is over or lasted too long."""
+        grace is over, and the held ones once the cut is over."""
         if self._pending and (linked or wall - self._pending_since >= LOSS_GRACE - 1e-9):
             for node, extra in self._pending:
                 self._set_alive(node, False, extra)
             self._pending = []
         if not self._held:
             return
-        cut_over = self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE - 1e-9
-        too_long = self._cut_since is not None and wall - self._cut_since >= CUT_TIMEOUT - 1e-9
-        if cut_over or too_long:
+        if self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE - 1e-9:
             held, self._held = self._held, {}
             for node in sorted(held):
                 self._set_alive(node, False, held[node])

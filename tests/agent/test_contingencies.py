@@ -282,3 +282,42 @@ def test_after_a_cut_two_coalitions_of_one_task_are_settled_by_the_crossing_rule
     live = core.b.live_coalition("t")
     assert live is not None and live.auction_id == "t.r2.1"
     assert mine.auction_id not in {c.auction_id for c in core.b.coalitions_for("t")}
+
+
+def test_a_robot_back_from_a_cut_that_still_works_its_task_is_put_back_by_its_snapshot():
+    """r2 was working u when its link was cut; r1, not cut, counted it lost and took u. When
+    r2's token returns, r1 reads r2's own snapshot: r2 still works u (the world counts it on
+    u, r1 not yet), so r1's coalition withdraws. Before, r1 knew r2's coalition as ended,
+    never revived it, and both worked the task for 121 s (50 robots, bench scale)."""
+    from agent.events import PeerJoined, PeerLost, PeerMessage, Resync, WorldTask
+    from protocol.messages import Award, Leave, Member, Snapshot, TaskBelief, TaskEvent
+
+    m = dwell_mission(task("t", "x", 1, 30) + task("u", "x", 1, 30), fleet="a = 2")
+    core, _ = started_core(m, "r1")
+    assert core.b.live_coalition("t").members.keys() == {"r1"}
+    core.handle(PeerMessage(0.2, "r2", Award(task="u", auction_id="u.r2.1",
+                                             members=(Member(robot="r2", role=0, cost=1.0),))))
+    core.handle(WorldTask(1.0, TaskEvent(task="u", state="started", progress=0.1,
+                                         robots=("r2",)), 1.0))
+    assert core.b.live_coalition("u").auction_id == "u.r2.1"
+    core.handle(PeerLost(2.0, "r2"))  # r2's link is cut: r1 cannot tell it from a death
+    core.handle(WorldTask(3.0, TaskEvent(task="t", state="achieved", progress=1.0,
+                                         robots=("r1",)), 3.0))
+    mine = core.b.live_coalition("u")
+    assert mine is not None and mine.members.keys() == {"r1"}  # r1 took the "orphan"
+    core.handle(PeerJoined(5.0, "r2"))
+    snap = Snapshot(node="r2", role="agent", time=5.0, tasks=(TaskBelief(
+        task="u", state="executing", auction_id="u.r2.1",
+        coalition=(Member(robot="r2", role=0, cost=1.0),), start=1.0),))
+    out = core.handle(Resync(5.0, (snap,)))
+    live = core.b.live_coalition("u")
+    assert live is not None and live.auction_id == "u.r2.1" and live.members.keys() == {"r2"}
+    assert [(b.task, b.auction_id, b.reason) for b in bodies(out, Leave)] == \
+        [("u", mine.auction_id, "withdrawn")]
+    # a view of a coalition that ended otherwise (not by a loss we counted) stays ended
+    core.b.ended.add("t.r2.7")
+    stale = Snapshot(node="r2", role="agent", time=6.0, tasks=(TaskBelief(
+        task="t", state="executing", auction_id="t.r2.7",
+        coalition=(Member(robot="r2", role=0, cost=1.0),), start=1.0),))
+    core.handle(Resync(6.0, (stale,)))
+    assert "t.r2.7" not in core.b.coalitions

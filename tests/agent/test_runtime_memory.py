@@ -131,6 +131,35 @@ def test_a_cut_of_our_own_link_frees_nobody(net) -> None:
     assert r1.fed["Resync"] == 1  # and the snapshots were read again
 
 
+def test_a_cut_however_long_frees_nobody(net) -> None:
+    # Counting the held losses after 10 s without the world freed the tasks of a team that
+    # was still working them (a 12 s cut at 50 robots, and two coalitions on one task).
+    _, agents = started_agents(net)
+    r1 = agents["r1"]
+    for node in ("world", "r2", "r3"):
+        r1._on_liveliness(node, False)
+    start = r1.wall()
+    while r1.wall() - start < 60.0:
+        r1.step()
+    assert r1.core.b.alive == {"r1", "r2", "r3"} and r1.fed["PeerLost"] == 0
+
+
+def test_a_robot_counted_lost_that_comes_back_is_asked_for_its_snapshot(net) -> None:
+    # It may still work the task we freed when its token vanished (its link was cut): its
+    # own snapshot tells the core, which settles the two coalitions (tests/agent).
+    _, agents = started_agents(net)
+    r1 = agents["r1"]
+    r1._on_liveliness("r2", False)
+    r1.step()
+    assert "r2" not in r1.core.b.alive and r1.fed["Resync"] == 0
+    r1._on_liveliness("r2", True)
+    r1.step()
+    assert "r2" in r1.core.b.alive and r1.fed["Resync"] == 1
+    r1._on_liveliness("r3", True)  # one it never lost: nothing to read
+    r1.step()
+    assert r1.fed["Resync"] == 1
+
+
 def test_a_real_death_is_heard_at_once_and_one_during_a_cut_when_the_link_is_back(net) -> None:
     _, agents = started_agents(net)
     r1 = agents["r1"]

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from missions.psplib import DATA_DIR, parse_sm, to_mission
 from monitor.events import EventLog
 from monitor.invariants import check
-from monitor.state import CUT_TIMEOUT, LOSS_GRACE, REJOIN_SETTLE, TASK_STATES, MissionState
+from monitor.state import LOSS_GRACE, REJOIN_SETTLE, TASK_STATES, MissionState
 from monitor.view import render
 from muster.sim.engine import SimOptions, Simulation
 from agent.strategy import CoreConfig
@@ -124,14 +124,16 @@ def test_a_robot_that_does_not_come_back_after_a_cut_died():
     assert deaths(s) == ["r2"] and s.robots["r2"].alive is False and s.robots["r1"].alive
 
 
-def test_held_losses_count_once_the_world_stays_away_too_long():
+def test_held_losses_wait_for_the_world_however_long_it_stays_away():
     s, _ = fresh()
     for node in ("r3", "world", "r1"):
         s.on_liveliness(node, False, W0 + 5)
-    s.tick(W0 + 5 + CUT_TIMEOUT - 0.1)
+    s.tick(W0 + 5 + 600)  # a cut of ten minutes is still a cut
     assert deaths(s) == []
-    s.tick(W0 + 5 + CUT_TIMEOUT)
-    assert deaths(s) == ["r1", "r3"]
+    s.on_liveliness("world", True, W0 + 606)
+    s.on_liveliness("r1", True, W0 + 606.2)
+    s.tick(W0 + 606 + REJOIN_SETTLE)
+    assert deaths(s) == ["r3"]  # the one that did not come back with the world
 
 
 def test_a_death_alone_counts_at_once_and_before_the_next_message():
