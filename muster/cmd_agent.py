@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 from pathlib import Path
@@ -32,6 +33,10 @@ def agent(
     journal: Optional[Path] = typer.Option(
         None, "--journal", help="Append every batch of events fed to the core here, to replay "
                                 "it offline (agent.journal)."),
+    nice: int = typer.Option(
+        0, "--nice", help="Lower this process's CPU priority by N (0-19) at start, so that "
+                          "the router, world and monitor are not starved when many agents "
+                          "share the cores (muster up passes its --agent-nice)."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Info logs; tracebacks."),
 ) -> None:
     """Run one robot: its decision core fed from the bus, its body driven through cmd/<id>.
@@ -45,6 +50,10 @@ def agent(
     with user_errors(verbose):
         if not world_timeout > 0:
             raise UsageError(f"--world-timeout must be > 0, got {world_timeout}")
+        if not 0 <= nice <= 19:
+            raise UsageError(f"--nice must be within 0..19, got {nice}")
+        if nice:
+            os.nice(nice)
         run_agent(robot, mission_file, connect, strategy=strategy, robots=robots,
                   world_timeout=world_timeout, log_file=log_file, journal=journal,
                   verbose=verbose)

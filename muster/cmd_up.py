@@ -46,6 +46,10 @@ def up(
     journal: bool = typer.Option(
         False, "--journal", help="Every agent records the events fed to its core in "
                                  "logs/<robot>.journal, to replay it offline."),
+    agent_nice: int = typer.Option(
+        5, "--agent-nice", help="Agents run this much below the router, world and monitor "
+        "in CPU priority (0-19; 0 equal): with 30 agents on 2 cores the infrastructure they "
+        "all depend on is served first (docs/runtime.md)."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
     """Launch a mission locally: router, monitor, world and one agent process per robot.
@@ -65,7 +69,8 @@ def up(
                         headless=headless, json_file=json_file, run_dir=run_dir,
                         kills=tuple(kill), timeout=timeout, router=router, verbose=verbose,
                         ready_timeout=ready_timeout, journal=journal,
-                        stall_timeout=stall_timeout, faults=tuple(fault), listen=listen)
+                        stall_timeout=stall_timeout, faults=tuple(fault), listen=listen,
+                        agent_nice=agent_nice)
         outcome = Launcher(req).run()
     print_outcome(outcome)
     raise typer.Exit(outcome.exit_code)

@@ -71,6 +71,7 @@ class UpRequest:
     stall_timeout: float | None = None  # sim s without task progress: stalled (None: derived)
     faults: tuple[str, ...] = ()  # --fault specs (muster.faultplan)
     listen: str | None = None  # the run's router also listens here, for outside tools
+    agent_nice: int = 5  # agents' CPU priority below the router's, world's and monitor's
 
 
 @dataclass
@@ -96,6 +97,8 @@ class Launcher:
         self.stall_bound = run_stall_bound(self.mission) if req.stall_timeout is None \
             else req.stall_timeout
         self.fault_specs = parse_faults(list(req.faults), self.mission)
+        if not 0 <= req.agent_nice <= 19:
+            raise UsageError(f"--agent-nice must be within 0..19, got {req.agent_nice}")
         self.disrupt: Disruptions | None = None
         self.rd = RunDir.create(self.mission.id, req.run_dir)
         self.children: dict[str, Child] = {}
@@ -202,6 +205,7 @@ class Launcher:
             self._spawn(r.id, "agent", muster_argv(
                 "agent", "--id", r.id, "--mission", mission_file, "--connect", endpoint,
                 "--strategy", self.req.strategy, "--log", str(self.rd.log(r.id)), "-v",
+                "--nice", str(self.req.agent_nice),
                 *(("--journal", str(self.rd.journal(r.id))) if self.req.journal else ())))
         self._wait_tokens([r.id for r in self.mission.robots])
         if self.interrupted:

@@ -17,6 +17,11 @@ def agent_cmd(robot: str, router: str, log, verbose: bool = True) -> list[str]:
             "--connect", router, "--log", str(log)] + (["-v"] if verbose else [])
 
 
+def niceness(pid: int) -> int:
+    with open(f"/proc/{pid}/stat") as f:
+        return int(f.read().rsplit(")", 1)[1].split()[16])  # field 19 of proc(5)
+
+
 def test_agent_waits_for_the_world_then_runs_and_exits_cleanly(procs, router, tmp_path):
     obs = Observer(router, "smoke")
     statuses: list[Status] = []
@@ -24,8 +29,9 @@ def test_agent_waits_for_the_world_then_runs_and_exits_cleanly(procs, router, tm
     try:
         a1 = procs.python(*agent_cmd("r1", router, tmp_path / "r1.log"),
                           ready=r"^AGENT_LISTENING r1", timeout=30, name="r1")
-        a2 = procs.python(*agent_cmd("r2", router, tmp_path / "r2.log"),
+        a2 = procs.python(*agent_cmd("r2", router, tmp_path / "r2.log"), "--nice", "4",
                           ready=r"^AGENT_LISTENING r2", timeout=30, name="r2")
+        assert niceness(a2.pid) - niceness(a1.pid) == 4  # --nice lowers its priority
         # Subscribed and visible, but no core runs (and no snapshot is served) before a world.
         obs.wait(lambda: {"r1", "r2"} <= obs.alive, 10, "the agents' tokens")
         assert obs.bus.get(obs.bus.keys.snapshot("r1"), timeout=0.5) == [] and not statuses
