@@ -585,8 +585,9 @@ class DecisionCore:
         partner = next((r for r, ro in sorted(c.members.items()) if r != self.me and ro != role),
                        "")
         meet = self.b.peers[partner].pos if partner in self.b.peers else None
+        order = sorted(c.members, key=robot_sort_key)
         ctl = Controller(self.mission, self.me, task, role=role, partner=partner, meet=meet,
-                         objects=self.b.objects)
+                         objects=self.b.objects, slot=order.index(self.me), slots=len(order))
         self.controllers[c.auction_id] = ctl
         c.joined.add(self.me)
         if c.auction_id not in self.queued:

@@ -41,6 +41,11 @@ GRIP_WAIT = 1.0  # seconds for a grip to show in the body state before fetching 
 # body stopped that close (the last centimetres blocked by a wall or a crowd) need not get
 # closer, it grips from there.
 GRIP_MARGIN = 0.1
+# The members of a carry by several robots each take their own grip point round the item (slot
+# k of n at angle 2 pi k / n, just beyond touching): all driving to the item's centre, the last
+# ones stopped 0.5-0.8 m off behind the first and never gripped (3-robot carries at 30 robots
+# gave up, again and again, "not ready").
+GRIP_SLOT_GAP = 0.05
 SLOT_STEP = 0.35  # metres between the candidate drop-off points of a zone
 BOX_CLEARANCE = 0.75  # metres from a box's drop-off point to any other object, when possible
 ITEM_CLEARANCE = 0.3
@@ -79,6 +84,8 @@ class Controller:
     hold_until: float = -1.0  # a timed wait in progress (inspection dwell)
     boarded: bool = False  # board: the world reported the rider aboard
     points_left: int = 1_000_000  # inspect: points the world still counts as unseen
+    slot: int = 0  # this member's place among the coalition's members (robot order) ...
+    slots: int = 1  # ... and how many there are: a carry's grip points round its item
     objects: dict[str, Point] = field(default_factory=dict)  # live object positions
     issued: list[Command] = field(default_factory=list)
     _drop_at: Point | None = None  # the carry's drop-off point, chosen when it is first needed
@@ -167,6 +174,8 @@ class Controller:
                 return self.meet
             return body.pos  # the rider waits where it is
         start = self._object_pos() or m.task_start(t)
+        if t.type == "carry":
+            return self._grip_point(start)
         if t.type == "push" and t.object and not m.zero_travel:
             box = m.box(t.object)
             goal = m.task_end(t)
@@ -176,6 +185,18 @@ class Controller:
             off = max(box.size) / 2.0 + rt.radius + PUSH_STANDOFF
             return (start[0] + dx / n * off, start[1] + dy / n * off)
         return start
+
+    def _grip_point(self, item: Point) -> Point:
+        """Where this member grips the item lying at `item`: the item itself for one carrier;
+        its own point round it for several, slot 0 on the side of the drop-off."""
+        m, t = self.mission, self.task
+        if self.slots <= 1 or m.zero_travel or not t.object:
+            return item
+        goal = self._drop
+        base = math.atan2(goal[1] - item[1], goal[0] - item[0])
+        ang = base + 2.0 * math.pi * (self.slot % self.slots) / self.slots
+        r = m.robot_type(self.robot).radius + m.item(t.object).radius + GRIP_SLOT_GAP
+        return (item[0] + r * math.cos(ang), item[1] + r * math.sin(ang))
 
     def _grip_reach(self) -> float:
         m = self.mission
@@ -227,14 +248,22 @@ class Controller:
         if d <= ARRIVE_TOLERANCE:
             return True
         t = self.task
-        if t.type == "carry" and t.object and self.goal == self._object_pos() and \
-                d <= self._grip_reach():
+        item = self._object_pos()
+        if t.type == "carry" and item is not None and self._to_item() and \
+                distance(body.pos, item) <= self._grip_reach():
             return True
         if self.phase == "approach":
             return t.type in SELF_PLACING and d <= crowd_near(t)
         return (t.type == "carry" and self.phase == "work" and d <= STUCK_NEAR and bool(t.target)
                 and self.mission.arena.zone(t.target).rect.contains(body.x, body.y,
                                                                     ZONE_MARGIN))
+
+    def _to_item(self) -> bool:
+        """Driving to the carry's item (approaching, or fetching it again)."""
+        if self.phase == "approach":
+            return True
+        steps = self._steps()
+        return self.phase == "work" and self.step < len(steps) and steps[self.step][0] == "fetch"
 
     def _steps(self) -> list[tuple[str, Point | None]]:
         """(step kind, point it drives to or None) for the task's type and this role."""
@@ -265,7 +294,7 @@ class Controller:
         if kind == "goto" and point is not None:
             return [self._cmd("goto", x=point[0], y=point[1])]
         if kind == "fetch":
-            p = self._object_pos() or m.task_start(t)
+            p = self._grip_point(self._object_pos() or m.task_start(t))
             self.goal = p
             if m.zero_travel or distance(body.pos, p) <= ARRIVE_TOLERANCE:
                 return []

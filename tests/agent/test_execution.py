@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from agent.events import Resync
@@ -79,3 +80,39 @@ def test_drop_off_goes_to_the_centre_of_an_empty_zone_and_to_a_free_spot_of_a_fu
     assert rect.contains(*p) and p != rect.center
     from missions.model import distance
     assert distance(p, rect.center) >= 0.3 - 1e-9
+
+
+def test_three_carriers_each_take_their_own_grip_point_and_all_get_ready():
+    """Closed loop with the world: all driving to the item's centre, the third member of a
+    3-robot carry was stopped 0.5-0.8 m off behind the other two and never got ready (so the
+    synchronised start never came)."""
+    from missions.model import Item, Rect, Task, Zone
+    from tests.world.builders import GRIPPER, mission, role
+    from world import WorldSim
+
+    robots = [("g1", GRIPPER, (2.0, 3.0)), ("g2", GRIPPER, (2.0, 6.0)), ("g3", GRIPPER, (2.0, 9.0))]
+    m = mission(robots, items=[Item("it", (9.0, 6.0))],
+                zones=[Zone("east", Rect(16.0, 5.0, 18.0, 7.0))],
+                tasks=[Task("c", "carry", (role("gripper", count=3),), object="it",
+                            target="east")])
+    sim = WorldSim(m, seed=0)
+    ctls = {rid: Controller(m, rid, m.tasks[0], objects={"it": (9.0, 6.0)}, slot=k, slots=3)
+            for k, (rid, _, _) in enumerate(robots)}
+    points = [ctl.approach_point(Body()) for ctl in ctls.values()]
+    assert len({(round(x, 3), round(y, 3)) for x, y in points}) == 3
+
+    def body(rid: str) -> Body:
+        rb = next(r for r in sim.state().robots if r.id == rid)
+        return Body(x=rb.x, y=rb.y, moving=rb.speed > 0.02, carrying=rb.carrying)
+
+    for rid, ctl in ctls.items():
+        sim.apply_all(ctl.begin(body(rid)))
+    t = 0.0
+    while t < 40.0 and not all(c.ready for c in ctls.values()):
+        sim.advance(0.2)
+        t += 0.2
+        for rid, ctl in ctls.items():
+            sim.apply_all(ctl.on_body(body(rid), t))
+    assert all(c.ready for c in ctls.values()), {r: body(r) for r in ctls}
+    reach = GRIPPER.radius + 0.1 + 0.15  # world/handling.py: radius + item radius + reach
+    assert all(math.dist(body(r).pos, (9.0, 6.0)) <= reach for r in ctls)
