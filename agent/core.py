@@ -986,12 +986,15 @@ class DecisionCore:
         per status_min_gap (changes within the gap go out together at its end)."""
         cfg = self.config
         state, task, role = self._state()
-        # Worth telling everyone: taking a task, leaving it, a body that stopped. The steps in
-        # between (bidding, forming, travelling, executing) go out with the heartbeat; the
-        # coalition's own messages and the world's task events tell them anyway.
+        # Worth telling everyone: being free again, a body that stopped. Taking a task is told
+        # by its award and joins, and the steps in between (bidding, forming, travelling,
+        # executing) by the coalition's messages and the world's task events; they go out with
+        # the heartbeat. (A status on taking too made statuses 22 % of a 30-robot run's traffic.)
         sig = (task, role, state == "stopped")
+        old = self._status_sig
         due = cfg.status_period > 0 and self.now >= self._next_status
-        changed = cfg.status_on_change and sig != self._status_sig
+        changed = cfg.status_on_change and sig != old and (
+            old is None or (task == "" and old[0] != "") or sig[2] != old[2])
         if changed and not due and self.now < self._status_at + cfg.status_min_gap - 1e-9:
             self._status_pending = True  # a wake-up at the gap's end sends it
             return

@@ -321,3 +321,26 @@ def test_a_robot_back_from_a_cut_that_still_works_its_task_is_put_back_by_its_sn
         coalition=(Member(robot="r2", role=0, cost=1.0),), start=1.0),))
     core.handle(Resync(6.0, (stale,)))
     assert "t.r2.7" not in core.b.coalitions
+
+
+def test_statuses_go_out_when_a_robot_is_free_again_not_when_it_takes_a_task():
+    """Taking a task is told by its award and joins; being free again only by a status (and
+    the heartbeat): on-change statuses for both were 22 % of a 30-robot run's messages."""
+    from agent.events import Tick, WorldTask
+    from protocol.messages import Status, TaskEvent
+
+    cfg = CoreConfig(status_period=1000.0, status_min_gap=1.0)
+    m = dwell_mission(task("t", "x", 1, 5) + task("u", "x", 1, 5, deps=("t",)), fleet="a = 1")
+    core, first = started_core(m, "r1", config=cfg)
+    assert [s.state for s in bodies(first, Status)] != []  # the first one, at the start
+    took = core.handle(Tick(2.0))
+    assert bodies(took, Status) == []  # executing t: nothing to say
+    done = core.handle(WorldTask(5.0, TaskEvent(task="t", state="achieved", progress=1.0,
+                                                robots=("r1",)), 5.0))
+    out = done + core.handle(Tick(6.5))
+    assert core.b.live_coalition("u") is not None  # it took u at once
+    assert bodies(out, Status) == []  # busy again within the gap: nothing to say
+    fin = core.handle(WorldTask(12.0, TaskEvent(task="u", state="achieved", progress=1.0,
+                                                robots=("r1",)), 12.0))
+    fin += core.handle(Tick(13.5))
+    assert [s.task for s in bodies(fin, Status)] == [""]  # free again: told
