@@ -431,6 +431,7 @@ class DecisionCore:
 
     # ================================================================== auctions (auctioneer)
     def _open(self, task_id: str, recruit_for: Coalition | None = None) -> None:
+        self.waiting = None  # (a wait left from before would make us take the lead at once)
         task = self.b.tasks[task_id].task
         rt = self.mission.robot_type(self.me)
         free_at, pos = self.view.my_free_at(self.now)
@@ -560,6 +561,7 @@ class DecisionCore:
         self._maybe_start(c)
 
     def _join(self, c: Coalition) -> None:
+        self.waiting = None  # busy now: a wait for a lead is over (see _select)
         others = [o for o in self._my_coalitions() if o is not c]
         if others and all(o.state == "short" and self.b.tasks[o.task].started_at < 0
                           for o in others):

@@ -239,6 +239,10 @@ class Dptss(Strategy):
             return (round(cost, 6), robot_sort_key(r))
 
         able = [r for r in free if any(m.robot_type(r).has_all(ro.caps) for ro in task.roles)]
+        if v.me in failed and any(r not in failed and r in b.alive
+                                  and any(m.robot_type(r).has_all(ro.caps) for ro in task.roles)
+                                  for r in b.peers):
+            return None  # it failed this task: another able robot takes it when it is free
         if v.me not in able:
             return None
         return Selection(tid, lead=min(able, key=soonest) == v.me)

@@ -213,3 +213,28 @@ def test_a_leader_disbands_a_coalition_whose_member_never_gets_ready():
     (lv,) = [b for b in bodies(late, Leave)]
     assert lv.reason == "disband" and lv.detail.startswith("r2 not ready")
     assert r1.b.live_coalition("m") is None
+
+
+def test_a_robot_that_gave_a_task_up_leaves_it_to_another_able_one_even_a_busy_one():
+    """At 30 robots r8 gave up a push and took it again at once, four times over 400 s (every
+    other pusher busy at that moment, so it was the soonest free one): the task waits for
+    another able robot instead, and comes back to the failed one only when no other lives."""
+    from agent.events import PeerLost
+    from protocol.messages import Member
+
+    m = loads_mission(CARRY.replace('[[tasks]]', '[[items]]\nid = "can2"\npos = [12, 9]\n'
+                                    '[[tasks]]\nid = "d"\ntype = "carry"\nreqcap = ["grip"]\n'
+                                    'object = "can2"\ntarget = "drop"\n\n[[tasks]]', 1))
+    r1 = DecisionCore(m, "r1", "dptss", QUIET)
+    r1.handle(PeerJoined(0.0, "r2"))
+    first = r1.handle(Start(0.0))
+    assert [a.task for a in bodies(first, Award)] == ["c"]
+    r1.handle(PeerMessage(0.5, "r2", Award(task="d", auction_id="d.r2.1",
+                                           members=(Member(robot="r2", role=0, cost=1.0),))))
+    out = run_stuck(r1, 120)
+    assert [b.auction_id for b in bodies(out, Leave) if b.reason == "stalled"] == ["c.r1.1"]
+    assert [a.task for a in bodies(out, Award)] == []  # r2 is busy, but alive and able
+    later = r1.handle(PeerLost(121.0, "r2"))
+    for t in range(122, 140):
+        later += r1.handle_many([BodyUpdate(float(t), 1.0, 5.0, 500.0), Tick(float(t))])
+    assert "c" in [a.task for a in bodies(later, Award)]  # the only one left: it tries again
