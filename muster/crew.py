@@ -40,6 +40,8 @@ class Crew:
                         continue
                     self.programs.pop(rid, None)
                     self.waiting.pop(rid, None)
+                    if self.sim.bodies.robots[rid].carrier:  # a rider cut off before its alight
+                        self.sim.apply(Command(robot=rid, kind="alight", task=""))
                 del self.assigned[tid]
                 self.done.add(tid)
         for task in self.m.tasks:

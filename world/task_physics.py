@@ -2,7 +2,12 @@
 
 One small tracker per task, read at the task rate by `world.tasks.TaskBook`. Robots count as
 working on a task when their last command named it (`Command.task`). Conventions:
-- push: done when the box's centre is inside the target zone; `blocked` when its pushers have
+- push: done when the box lies in the target zone (its centre at least half its size inside)
+  and its pushers are done with it: at their goal point (within SETTLE_NEAR on both axes),
+  none left on it, or no 5 cm nearer that point for SETTLE_TIME (the point taken, or a light
+  box that rolls about it). Boxes left at the
+  zone's edge as soon as their centre crossed it walled the next box's pushers off from its far
+  face, and the next box off from the zone; `blocked` when its pushers have
   been in contact for BLOCK_TIME without the box moving BLOCK_MOVE, with the world's estimate of
   pushers needed, floor(mass*g*friction / mean pusher force) + 1;
 - carry: done when the item has been picked up and lies, released, inside the zone;
@@ -23,7 +28,7 @@ from dataclasses import dataclass
 
 from missions.model import Mission, Rect, Task
 
-from .bodies import DWELL, RobotBody
+from .bodies import DWELL, PUSH, RobotBody
 from .geometry import rect_distance
 from .space import Bodies
 
@@ -84,21 +89,33 @@ class _Tracker:
         raise NotImplementedError
 
 
+def inner(r: Rect, margin: float) -> Rect:
+    """`r` shrunk by `margin` on every side, but never below a tenth of its size."""
+    mx = min(margin, 0.45 * (r.xmax - r.xmin))
+    my = min(margin, 0.45 * (r.ymax - r.ymin))
+    return Rect(r.xmin + mx, r.ymin + my, r.xmax - mx, r.ymax - my)
+
+
+SETTLE_NEAR = 0.15  # m: a box this close to its pushers' goal point (both axes) is there
+SETTLE_TIME = 5.0  # s: a box in its zone that got no BLOCK_MOVE nearer its goal this long stays
+
+
 class PushTracker(_Tracker):
     def __init__(self, *a):
         super().__init__(*a)
         self.box = self.bodies.boxes[self.task.object]
-        self.rect = self.zone()
+        self.rect = inner(self.zone(), max(self.mission.box(self.task.object).size) / 2.0)
         p = self.box.body.position
         self.d0 = max(rect_distance(self.rect, p.x, p.y), 1e-6)
         self.anchor = (p.x, p.y)
         self.anchor_t: float | None = None
+        self.nearest = (math.inf, 0.0)  # in its zone: its best distance to the goal, and when
 
     def read(self, t, dt, workers):
         p = self.box.body.position
         rem = rect_distance(self.rect, p.x, p.y)
         pushers = [rb for rb in workers if rb.pushing and rb.box == self.box.id]
-        r = Reading(working=bool(pushers), done=self.rect.contains(p.x, p.y),
+        r = Reading(working=bool(pushers), done=self._settled(p, t, workers),
                     progress=1.0 - rem / self.d0, remaining=rem)
         if not pushers:
             self.anchor_t = None
@@ -112,6 +129,20 @@ class PushTracker(_Tracker):
             r.detail = (f"{self.box.id} does not move: ground friction {ff:.1f} N, "
                         f"{len(pushers)} pusher(s) of {force:.1f} N")
         return r
+
+    def _settled(self, p, t: float, workers: list[RobotBody]) -> bool:
+        if not self.rect.contains(p.x, p.y):
+            self.nearest = (math.inf, t)
+            return False
+        goals = [rb.goal for rb in workers if rb.mode == PUSH and rb.box == self.box.id]
+        if not goals:
+            return True
+        if any(abs(p.x - g[0]) <= SETTLE_NEAR and abs(p.y - g[1]) <= SETTLE_NEAR for g in goals):
+            return True
+        d = min(math.hypot(p.x - g[0], p.y - g[1]) for g in goals)
+        if d < self.nearest[0] - BLOCK_MOVE:
+            self.nearest = (d, t)
+        return t - self.nearest[1] >= SETTLE_TIME
 
 
 class CarryTracker(_Tracker):

@@ -118,3 +118,25 @@ def test_a_box_pushed_into_another_goes_round_it():
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), 150.0)
     wx = next(o for o in sim.state().objects if o.id == "b2").x
     assert abs(wx - 8.5) < 0.2  # the obstacle stayed where it was
+
+
+def test_a_box_is_achieved_at_its_goal_in_the_zone_not_where_it_crossed_the_edge():
+    """Achieved as soon as its centre crossed the edge, each box stayed there, and a zone that
+    several tasks fill was walled off: the next box's pushers could not reach its far face."""
+    sim = push_sim(2, mass_for(2))  # goal (15, 6): the centre of the zone [14, 16] x [5, 7]
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=60.0)
+    x, y = box_xy(sim)
+    assert abs(x - 15.0) <= 0.15 and abs(y - 6.0) <= 0.15
+
+
+def test_a_box_that_cannot_reach_its_goal_in_the_zone_is_achieved_where_it_rests():
+    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
+    wall = Box("w", (15.0, 6.0), size=(0.6, 1.6), mass=1000.0, friction=0.5)  # on the goal
+    m = mission([("r0", PUSHER, (3.0, 6.0))], boxes=[box, wall],
+                zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
+                tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
+    sim = WorldSim(m, seed=0)
+    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=90.0)
+    x, y = box_xy(sim)
+    assert 14.3 <= x <= 15.7 and 5.3 <= y <= 6.7
