@@ -31,6 +31,7 @@ SHIFTS = (0.0, 0.1, -0.1, 0.2, -0.2, 0.3, -0.3, 0.45, -0.45)  # m, tried to fit 
 # SIDESTEP_AFTER s without moving STUCK_STEP, its pushers push it across its way for
 # SIDESTEP_TIME s (at least SIDESTEP_WAY m), then go on: round the obstacle, not into it.
 SIDESTEP_AFTER = 3.0
+SIDESTEP_PARTIAL_AFTER = 15.0  # s: the same when only some of them reach the box
 SIDESTEP_TIME = 6.0
 SIDESTEP_WAY = 1.0
 STUCK_STEP = 0.05
@@ -47,7 +48,8 @@ class Pushing:
         self.follow = follow  # the controller's path follower, for long approaches
         self.faces: dict[str, int] = {}  # box -> face its pushers press on (see _face)
         self.plans: dict[str, tuple] = {}  # box -> this tick's plan (see _plan)
-        self.moved: dict[str, tuple[float, float, float]] = {}  # box -> x, y, t it last moved
+        # box -> x, y, t it last moved, and (its pushers, strong enough at it) then
+        self.moved: dict[str, tuple[float, float, float, tuple[int, bool]]] = {}
         # box -> (face it was stuck on, until when, face it is pushed across on: -1 not chosen)
         self.sidestep: dict[str, tuple[int, float, int]] = {}
 
@@ -106,12 +108,20 @@ class Pushing:
         """Notice a box its pushers press on that has not moved (see SIDESTEP_AFTER)."""
         last = self.moved.get(bx.id)
         force = sum(rb.force for rb in group if rb.pushing)
+        whole = sum(rb.force for rb in group)
+        ff = bx.friction_force
+        key = (len(group), force > ff)
         if last is None or math.hypot(row[0] - last[0], row[1] - last[1]) > STUCK_STEP \
-                or force <= bx.friction_force:  # (too heavy for them: that is no obstacle)
-            self.moved[bx.id] = (row[0], row[1], t)
-        elif t - last[2] > SIDESTEP_AFTER and bx.id in self.faces:
+                or force <= 0.0 or whole <= ff or key != last[3]:
+            # (too heavy for them is no obstacle; a newcomer needs its time to get there, and
+            # the pushers' time counts from when they were strong enough at the box)
+            self.moved[bx.id] = (row[0], row[1], t, key)
+        elif bx.id in self.faces and t - last[2] > (SIDESTEP_AFTER if force > ff
+                                                    else SIDESTEP_PARTIAL_AFTER):
+            # Strong enough but stopped, or strong enough together while some cannot reach
+            # their slots (the box wedged against others at a crowded zone's edge).
             self.sidestep[bx.id] = (self.faces[bx.id], t + SIDESTEP_TIME, -1)
-            self.moved[bx.id] = (row[0], row[1], t + SIDESTEP_TIME)
+            self.moved[bx.id] = (row[0], row[1], t + SIDESTEP_TIME, key)
 
     def _plan(self, bx: BoxBody, row: list[float], group: list[RobotBody],
               t: float = 0.0) -> tuple:

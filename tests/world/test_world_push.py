@@ -140,3 +140,28 @@ def test_a_box_that_cannot_reach_its_goal_in_the_zone_is_achieved_where_it_rests
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=90.0)
     x, y = box_xy(sim)
     assert 14.3 <= x <= 15.7 and 5.3 <= y <= 6.7
+
+
+def test_pushers_strong_enough_together_but_not_all_at_the_box_sidestep_after_a_while():
+    """Three 15 N pushers for a 36 N box, one of which cannot get to its slot: the two at the
+    box are not enough, and the world said "blocked, 3 needed" to a coalition of three for ever
+    (nine give-ups at 30 robots). Together they are enough, so after a while it is an obstacle
+    case: the box is pushed across its way, as when strong pushers are stopped."""
+    from missions.model import RobotType
+
+    weak = RobotType("weak", {"push": 0.4}, speed=1.0, force=15.0, radius=0.2, mass=6.0)
+    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=36.0 / (G * 0.5), friction=0.5)
+    robots = [("w0", weak, (6.5, 5.8)), ("w1", weak, (6.5, 6.2)), ("w2", weak, (2.0, 10.0))]
+    pen = [Rect(1.2, 9.2, 2.8, 9.4), Rect(1.2, 10.6, 2.8, 10.8), Rect(1.2, 9.2, 1.4, 10.8),
+           Rect(2.6, 9.2, 2.8, 10.8)]  # w2 is walled in: it never reaches the box
+    m = mission(robots, boxes=[box], zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
+                obstacles=pen,
+                tasks=[Task("p1", "push", (role("push", count=3),), object="b1", target="goal")])
+    sim = WorldSim(m, seed=0)
+    for rid, _, _ in robots:
+        assert sim.apply(Command(robot=rid, kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    pushing = sim.controller.pushing
+    sim.advance(10.0)
+    assert "b1" not in pushing.sidestep  # (the third may still be on its way)
+    sim.advance(15.0)
+    assert "b1" in pushing.sidestep
