@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 from typing import Optional
@@ -9,6 +10,8 @@ from typing import Optional
 import typer
 
 from .errors import UsageError, user_errors
+
+CLOSE_GRACE = 5.0  # wall s a stopping router gives its session's close
 
 
 def router(
@@ -30,8 +33,18 @@ def router(
     from protocol.router import RouterError, run_router
 
     stop = threading.Event()
+
+    def on_signal(*_: object) -> None:
+        stop.set()
+        # Closing the session can stall when every peer goes at once (a launcher SIGKILLed:
+        # its children all stop together); a router has nothing to save, so it does not wait
+        # past CLOSE_GRACE for that (once in a loaded suite it outlived the 20 s of its test).
+        killer = threading.Timer(CLOSE_GRACE, os._exit, (0,))
+        killer.daemon = True
+        killer.start()
+
     for sig in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, on_signal)
     with user_errors(verbose):
         try:
             run_router(listen or [], connect or [], config_file=config, verbose=verbose, stop=stop)
