@@ -37,6 +37,7 @@ class Coalition:
     costs: dict[str, float] = field(default_factory=dict)
     joined: set[str] = field(default_factory=set)
     ready: set[str] = field(default_factory=set)
+    left: set[str] = field(default_factory=set)  # members removed from it (left, lost)
     state: str = "awarded"
     since: float = 0.0  # time of the last state change
     formed_at: float = 0.0
@@ -79,6 +80,8 @@ class Coalition:
         return bool(self.members) and self.ready.issuperset(self.members)
 
     def remove(self, robot: str) -> None:
+        if robot in self.members:
+            self.left.add(robot)
         self.members.pop(robot, None)
         self.costs.pop(robot, None)
         self.joined.discard(robot)

@@ -227,6 +227,8 @@ class DecisionCore:
                 ts.started_at = at
                 self.b.version += 1
             self._set_world_robots(ts, ev.robots)
+        if ev.state == "interrupted":
+            self._set_world_robots(ts, ev.robots)  # (those it names are the ones left on it)
         if ev.state in ("started", "progress") and ev.robots:
             self._set_world_robots(ts, ev.robots)
             self._yield_to_working(ev.task, {r for r in ev.robots if r in self.b.alive})
@@ -689,7 +691,7 @@ class DecisionCore:
         if not c.members:
             c.move("disbanded", self.now)
             if not self._restore_shadowed(c.task):
-                self._release_if_abandoned(c.task)
+                self._release_if_abandoned(c)
         else:
             if c.leader not in c.members:
                 c.leader = min(c.members, key=robot_sort_key)
@@ -722,12 +724,19 @@ class DecisionCore:
         self.cls.touch(task_id)
         return True
 
-    def _release_if_abandoned(self, task_id: str) -> None:
-        """No coalition left for a task the world saw started: it is free to plan again."""
-        if self.b.live_coalition(task_id) is None:
-            ts = self.b.tasks[task_id]
-            ts.started_at, ts.world_robots = -1.0, ()
-            self.b.version += 1
+    def _release_if_abandoned(self, c: Coalition) -> None:
+        """No coalition left for a task the world saw started: it is free to plan again,
+        unless the world last saw live robots work it that were not in the coalition that
+        ended (a coalition we never heard of: a snapshot missed at our start, at 50 robots,
+        and a stale leave made us take a box another robot was pushing)."""
+        if self.b.live_coalition(c.task) is not None:
+            return
+        ts = self.b.tasks[c.task]
+        others = set(ts.world_robots) - c.left - set(c.members)
+        if others & self.b.alive:
+            return
+        ts.started_at, ts.world_robots = -1.0, ()
+        self.b.version += 1
 
     def _disband(self, c: Coalition, reason: str, announce: bool, detail: str = "") -> None:
         if announce:
@@ -738,7 +747,7 @@ class DecisionCore:
         c.move("disbanded", self.now)
         self.b.version += 1
         if reason in ("disband", "timeout"):
-            self._release_if_abandoned(c.task)
+            self._release_if_abandoned(c)
         self.cls.touch(c.task)
 
     def _resume_controllers(self) -> None:

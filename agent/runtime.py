@@ -75,7 +75,9 @@ class RuntimeConfig:
     # takes: counting them after a bound freed the tasks of a team that was working them
     # (50 robots: a 12 s cut, and a second coalition pushed a box another was pushing), while
     # nothing can be executed without the world anyway.
-    rejoin_settle: float = 1.0  # wall s after the world's return for the peers' tokens to follow
+    # wall s after the world's return for the peers' tokens to follow (they come back one by
+    # one: at 50 robots some took over 1 s, were counted lost and their tasks taken)
+    rejoin_settle: float = 3.0
 
 
 class AgentRuntime:

@@ -344,3 +344,24 @@ def test_statuses_go_out_when_a_robot_is_free_again_not_when_it_takes_a_task():
                                                 robots=("r1",)), 12.0))
     fin += core.handle(Tick(13.5))
     assert [s.task for s in bodies(fin, Status)] == [""]  # free again: told
+
+
+def test_the_world_s_word_that_another_robot_works_a_task_outlives_a_stale_coalition():
+    """r3 never heard r2's award for t (a snapshot it missed at its start), only r1's, and the
+    world says r2 works t. r1 withdraws: its coalition is empty, but the task is not free, or
+    r3 takes a box r2 is pushing (50 robots: two coalitions on one task for 12 s)."""
+    from agent.events import PeerMessage, WorldTask
+    from protocol.messages import Award, Leave, Member, TaskEvent
+
+    m = dwell_mission(task("busy", "x", 3, 500) + task("t", "x", 1, 30), fleet="a = 3")
+    core, _ = started_core(m, "r3")
+    core.handle(PeerMessage(0.1, "r1", Award(task="t", auction_id="t.r1.1",
+                                             members=(Member(robot="r1", role=0, cost=9.0),))))
+    core.handle(WorldTask(1.0, TaskEvent(task="t", state="started", progress=0.1,
+                                         robots=("r2",)), 1.0))
+    assert "t" not in core.cls.of("active")
+    core.handle(PeerMessage(1.5, "r1", Leave(task="t", auction_id="t.r1.1", reason="withdrawn")))
+    assert "t" not in core.cls.of("active") and core.b.in_execution("t")
+    core.handle(WorldTask(2.0, TaskEvent(task="t", state="interrupted", progress=0.1,
+                                         robots=()), 2.0))
+    assert "t" in core.cls.of("active")  # the world says nobody works it any more
