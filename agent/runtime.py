@@ -78,6 +78,7 @@ class RuntimeConfig:
     # wall s after the world's return for the peers' tokens to follow (they come back one by
     # one: at 50 robots some took over 1 s, were counted lost and their tasks taken)
     rejoin_settle: float = 3.0
+    answered_settle: float = 10.0  # ... and for a peer that answered our `get snapshot/*`
 
 
 class AgentRuntime:
@@ -117,6 +118,7 @@ class AgentRuntime:
         self._snapshot_wall = 0.0
         self._reconciled = 0.0
         self._lost_at: dict[str, float] = {}  # robot -> wall time its token vanished (held)
+        self._answered: set[str] = set()  # peers that answered the snapshot query after a cut
         self._cut_since: float | None = None  # wall time the world's token vanished
         self._back_at = -math.inf  # wall time the world's token came back after a cut
         self._cut_this_turn = False
@@ -285,9 +287,12 @@ class AgentRuntime:
         wall = self.wall()
         if wall - self._back_at < self.cfg.rejoin_settle:
             return  # the peers' tokens come back one by one after the world's
+        late = wall - self._back_at >= self.cfg.answered_settle
         for node in sorted(self._lost_at):
+            if node in self._answered and not late:
+                continue
+            del self._lost_at[node]
             self._deliver(lambda now, node=node: PeerLost(now, node), liveliness=True)
-        self._lost_at.clear()
 
     def _hold_losses_of_this_turn(self) -> None:
         """The world's token vanished in this turn: the robots' losses that came with it are
@@ -322,6 +327,10 @@ class AgentRuntime:
         """Back from a cut: whatever was published meanwhile is lost to us, so read the
         peers' and the world's snapshots again, as at a restart."""
         snaps = self._read_snapshots()
+        # A peer that answered is alive, whether or not its token is back yet (at 50 robots
+        # tokens took seconds to follow the world's, and the ones counted lost had their
+        # tasks taken by others while they still worked them): its token gets longer.
+        self._answered = {snap.node for snap in snaps}
         log.warning("%s: link back; %d snapshot(s) merged; peers not back yet: %s", self.me,
                     len(snaps), ", ".join(sorted(self._lost_at)) or "none")
         self._deliver(lambda now: Resync(now, snaps))

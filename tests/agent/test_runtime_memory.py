@@ -160,6 +160,25 @@ def test_a_robot_counted_lost_that_comes_back_is_asked_for_its_snapshot(net) -> 
     assert r1.fed["Resync"] == 1
 
 
+def test_a_peer_that_answers_after_a_cut_gets_longer_for_its_token(net) -> None:
+    # At 50 robots tokens took seconds to follow the world's back: r2's is not back within the
+    # settle, but r2 answered our snapshot query, so it is alive; r3 answered nothing.
+    _, agents = started_agents(net)
+    r1 = agents["r1"]
+    for node in ("world", "r2", "r3"):
+        r1._on_liveliness(node, False)
+    agents["r3"].bus.close()
+    r1.step()
+    r1._on_liveliness("world", True)
+    back = r1.wall()
+    while r1.wall() - back < r1.cfg.rejoin_settle + 0.5:
+        r1.step()
+    assert "r3" not in r1.core.b.alive and "r2" in r1.core.b.alive
+    while r1.wall() - back < r1.cfg.answered_settle + 0.5:
+        r1.step()
+    assert "r2" not in r1.core.b.alive  # its token never came back after all
+
+
 def test_a_real_death_is_heard_at_once_and_one_during_a_cut_when_the_link_is_back(net) -> None:
     _, agents = started_agents(net)
     r1 = agents["r1"]
@@ -169,6 +188,7 @@ def test_a_real_death_is_heard_at_once_and_one_during_a_cut_when_the_link_is_bac
     # A cut during which r3 dies: when the link returns, r3 does not, and is reported lost.
     r1._on_liveliness("world", False)
     r1._on_liveliness("r3", False)
+    agents["r3"].bus.close()  # (it answers no snapshot query any more)
     r1.step()
     assert "r3" in r1.core.b.alive
     r1._on_liveliness("world", True)
