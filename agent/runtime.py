@@ -76,8 +76,9 @@ class RuntimeConfig:
     # (50 robots: a 12 s cut, and a second coalition pushed a box another was pushing), while
     # nothing can be executed without the world anyway.
     # wall s after the world's return for the peers' tokens to follow (they come back one by
-    # one: at 50 robots some took over 1 s, were counted lost and their tasks taken)
-    rejoin_settle: float = 3.0
+    # one: at 50 robots some took over 1 s, were counted lost and their tasks taken, and in a
+    # loaded test suite a router restart once took one more than 3 s)
+    rejoin_settle: float = 5.0
     answered_settle: float = 10.0  # ... and for a peer that answered our `get snapshot/*`
 
 

@@ -41,7 +41,7 @@ TASK_STATE_DOC = {
 }
 LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
 MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
-REJOIN_SETTLE = 3.0  # wall s after the world's return for the robots' tokens to follow
+REJOIN_SETTLE = 5.0  # wall s after the world's return for the robots' tokens to follow
 LOSS_GRACE = 0.3  # wall s a robot loss waits, when nothing else arrives, for the world's to come
 BUCKET = 0.25  # wall s per message-rate bucket
 

@@ -194,7 +194,7 @@ def test_a_real_death_is_heard_at_once_and_one_during_a_cut_when_the_link_is_bac
     r1._on_liveliness("world", True)
     r1.step()
     assert "r3" in r1.core.b.alive  # the others' tokens may still be on their way back
-    for _ in range(400):  # (each wall reading advances 0.01 s: past the 3 s settle)
+    for _ in range(700):  # (each wall reading advances 0.01 s: past the 5 s settle)
         r1.step()
     assert "r3" not in r1.core.b.alive and r1.fed["PeerLost"] == 2
 
