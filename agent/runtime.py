@@ -308,9 +308,10 @@ class AgentRuntime:
                 kept.append(ev)
         self._batch = kept
 
-    def _read_snapshots(self) -> tuple[Snapshot, ...]:
-        """The peers' and the world's replies to `get snapshot/*` (not our own)."""
-        replies = self.bus.get(self.bus.keys.snapshot_all(), timeout=self.cfg.snapshot_timeout)
+    def _read_snapshots(self, key: str | None = None) -> tuple[Snapshot, ...]:
+        """The replies to `get snapshot/*` (or to `key`, one node's), not our own."""
+        replies = self.bus.get(key or self.bus.keys.snapshot_all(),
+                               timeout=self.cfg.snapshot_timeout)
         return tuple(env.body for env in replies
                      if isinstance(env.body, Snapshot) and env.sender != self.me)
 
@@ -318,9 +319,7 @@ class AgentRuntime:
         """A robot we counted lost is back (its link was cut, not its life): it may still
         work the task we freed when it vanished, so its own snapshot goes to the core, which
         settles two coalitions of one task by the crossing rule."""
-        replies = self.bus.get(self.bus.keys.snapshot(node), timeout=self.cfg.snapshot_timeout)
-        snaps = tuple(env.body for env in replies
-                      if isinstance(env.body, Snapshot) and env.sender == node)
+        snaps = self._read_snapshots(self.bus.keys.snapshot(node))
         if snaps:
             self._deliver(lambda now: Resync(now, snaps))
 
