@@ -17,6 +17,9 @@ from .inputs import check_strategy
 LISTENING = "AGENT_LISTENING"  # subscribed, token declared; waiting for the world's clock
 READY = "AGENT_READY"  # core started (peers' snapshots merged), answering snapshot queries
 DONE = "AGENT_DONE"
+# A directory: the agent's loop runs under cProfile and leaves <dir>/<robot>.prof at exit (to
+# find where an agent's CPU goes in a real run: its Python thread holds nearly all of it).
+PROFILE_ENV = "MUSTER_PROFILE_DIR"
 
 
 def agent(
@@ -97,7 +100,7 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
             _say(f"{READY} {robot}")
             logging.getLogger("muster.agent").info("%s: started at sim %.3f (%s)", robot,
                                                    rt.now(), strategy)
-            rt.run()
+            _run_profiled(rt, robot) if os.environ.get(PROFILE_ENV) else rt.run()
     except NoWorld as exc:
         raise UsageError(str(exc)) from None
     finally:
@@ -108,6 +111,18 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
     _say(f"{DONE} {robot} t={rt.now():.2f} published={sum(bus.stats.published.values())} "
          f"received={sum(bus.stats.received.values())} rejected="
          f"{sum(bus.stats.rejected.values())} events: {fed}")
+
+
+def _run_profiled(rt, robot: str) -> None:
+    import cProfile
+
+    out = Path(os.environ[PROFILE_ENV])
+    out.mkdir(parents=True, exist_ok=True)
+    prof = cProfile.Profile()
+    try:
+        prof.runcall(rt.run)
+    finally:
+        prof.dump_stats(str(out / f"{robot}.prof"))
 
 
 def _setup_logging(robot: str, log_file: Path | None, verbose: bool) -> None:
