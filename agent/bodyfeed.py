@@ -2,7 +2,7 @@
 
 `world/body/<robot>` arrives up to 10 times per sim second while the body moves; the core needs to hear
 about its own body when something it reacts to changed (arrival: the moving flag; a grip: the
-held item; a fault: stopped) or the position moved noticeably, and at least every PERIOD sim
+held item; a fault: stopped; a refused command: the task) or the position moved noticeably, and at least every PERIOD sim
 seconds so its battery and position stay fresh. Pure: sim time is passed in.
 """
 
@@ -31,7 +31,7 @@ class BodyFeed:
         """The BodyUpdate to feed for this sample, or None when nothing worth it changed."""
         up = BodyUpdate(now=now, x=rs.x, y=rs.y, battery=rs.battery,
                         moving=rs.speed > MOVING_SPEED, carrying=rs.carrying,
-                        stopped=rs.stopped)
+                        stopped=rs.stopped, task=rs.task)
         last = self._last
         if last is not None and not self._changed(last, up) and now - last.now < PERIOD:
             return None
@@ -40,5 +40,5 @@ class BodyFeed:
 
     @staticmethod
     def _changed(a: BodyUpdate, b: BodyUpdate) -> bool:
-        return (a.moving != b.moving or a.carrying != b.carrying or a.stopped != b.stopped
+        return (a.moving != b.moving or a.carrying != b.carrying or a.stopped != b.stopped or a.task != b.task
                 or math.hypot(a.x - b.x, a.y - b.y) > MOVED)

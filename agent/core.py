@@ -13,8 +13,9 @@ from collections.abc import Iterable
 from dataclasses import replace
 
 from missions.model import Mission, distance
-from protocol.messages import (Auction, Award, Bid, Body, Command, Intent, Join, Leave, Member,
-                               NoBid, Role, Snapshot, Status, TaskBelief, TaskEvent)
+from protocol.messages import (RELEASING_KINDS, Auction, Award, Bid, Body, Command, Intent, Join,
+                               Leave, Member, NoBid, Role, Snapshot, Status, TaskBelief,
+                               TaskEvent)
 
 from .auction import Round, missing_roles
 from .beliefs import Beliefs, OpenAuction
@@ -32,6 +33,9 @@ from .parking import park_spot
 from .watchdog import TRAVEL_ALLOWANCE, StallWatch
 
 STRATEGIES: dict[str, type[Strategy]] = {"dptss": Dptss, "greedy": Greedy}
+# sim s after a command for a task before a body not on that task counts as refused (the
+# command and the body's report take a round trip through the bus and the world)
+RESEND_AFTER = 2.0
 EARLY_KEEP = 30.0  # sim s a join or leave waits for the award it overtook
 
 
@@ -68,6 +72,7 @@ class DecisionCore:
         # first came, the messages), replayed when the award arrives, forgotten EARLY_KEEP s
         # later if it never does (its auctioneer died, or it was for a round we missed).
         self._early: dict[str, tuple[float, list[tuple[str, Join | Leave]]]] = {}
+        self._commanded: dict[str, float] = {}  # coalition -> when we last commanded work for it
         # coalition id -> (when we last said ready, wait before saying it again)
         self._ready_said: dict[str, tuple[float, float]] = {}
         # task -> a coalition of others that lost a conflict in our view only: if the winner
@@ -176,7 +181,30 @@ class DecisionCore:
         return task is not None and all(c.task != task for c in mine)
 
     def _emit(self, body: Body) -> None:
+        if isinstance(body, Command) and body.task:
+            body = self._claimed(body)
         self._out.append(Publish(body))
+
+    def _claimed(self, cmd: Command) -> Command:
+        """A command for a task names the coalition it works for and its members: the world
+        lets one coalition at a time work a task (world.claims)."""
+        for c in self._my_coalitions():
+            if c.task == cmd.task and c.auction_id in self.controllers:
+                if cmd.kind not in RELEASING_KINDS:
+                    self._commanded[c.auction_id] = self.now
+                return replace(cmd, coalition=c.auction_id,
+                               members=tuple(sorted(c.members, key=robot_sort_key)))
+        return cmd
+
+    def _refused(self, c: Coalition) -> bool:
+        """The body is not on the task we last commanded it for, RESEND_AFTER after: the world
+        refused the command (another coalition still held the task then)."""
+        sent = self._commanded.get(c.auction_id)
+        task = self.body.task
+        if sent is None or task is None or task == c.task or self.now - sent < RESEND_AFTER:
+            return False
+        self._commanded[c.auction_id] = self.now
+        return True
 
     # ================================================================== event handlers
     def _on_start(self, ev: Start) -> None:
@@ -186,8 +214,8 @@ class DecisionCore:
 
     def _on_body(self, ev: BodyUpdate) -> None:
         bd = self.body
-        bd.x, bd.y, bd.battery, bd.moving, bd.carrying, bd.stopped = (
-            ev.x, ev.y, ev.battery, ev.moving, ev.carrying, ev.stopped)
+        bd.x, bd.y, bd.battery, bd.moving, bd.carrying, bd.stopped, bd.task = (
+            ev.x, ev.y, ev.battery, ev.moving, ev.carrying, ev.stopped, ev.task)
         for c in self._my_coalitions():
             ctl = self.controllers.get(c.auction_id)
             if ctl is None or c.auction_id in self.queued:
@@ -195,6 +223,9 @@ class DecisionCore:
             was_ready = ctl.ready
             for cmd in ctl.on_body(bd, self.now):
                 self._emit(cmd)
+            if self._refused(c):  # the world held our command back: ask again (world.claims)
+                for cmd in ctl.resume(bd, self.now):
+                    self._emit(cmd)
             self.watch.body(c.auction_id, ctl, bd, self.now)
             if ctl.ready and not was_ready:
                 self._announce_ready(c)
@@ -761,6 +792,7 @@ class DecisionCore:
 
     def _drop_controller(self, c: Coalition) -> None:
         ctl = self.controllers.pop(c.auction_id, None)
+        self._commanded.pop(c.auction_id, None)
         if c.auction_id in self.queued:
             self.queued.remove(c.auction_id)
         elif ctl is not None:
@@ -771,6 +803,7 @@ class DecisionCore:
         self._shadowed.pop(task_id, None)
         for aid in [a for a, ctl in self.controllers.items() if ctl.task.id == task_id]:
             self.controllers.pop(aid, None)
+            self._commanded.pop(aid, None)
             if aid in self.queued:
                 self.queued.remove(aid)
         if self.round and self.round.task == task_id:

@@ -31,6 +31,9 @@ class BodyUpdate:
     moving: bool = False  # False once the last goto/inspect target is reached
     carrying: str = ""
     stopped: bool = False  # stopped by a fault or an empty battery
+    # the task the world has the body on ("" none); None where the world does not say (the
+    # simulator's world adopts every command)
+    task: str | None = None
 
 
 @dataclass(frozen=True)

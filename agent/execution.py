@@ -49,6 +49,9 @@ GRIP_SLOT_GAP = 0.05
 SLOT_STEP = 0.35  # metres between the candidate drop-off points of a zone
 BOX_CLEARANCE = 0.75  # metres from a box's drop-off point to any other object, when possible
 ITEM_CLEARANCE = 0.3
+# metres a pushed box's drop-off point keeps from its zone's edge (past its half size): pushed
+# to 6 cm from the edge, box-t7 stopped 7 cm short, 1 cm outside its zone, for good
+BOX_EDGE = 0.15
 CARRIER, RIDER = 0, 1  # role indices of a board task
 
 
@@ -64,6 +67,7 @@ class Body:
     moving: bool = False
     carrying: str = ""
     stopped: bool = False
+    task: str | None = None  # the task the world has the body on (None: not reported)
 
     @property
     def pos(self) -> Point:
@@ -213,7 +217,7 @@ class Controller:
         if m.zero_travel:
             return centre
         if t.type == "push":
-            half, need = max(m.box(t.object).size) / 2.0, BOX_CLEARANCE
+            half, need = max(m.box(t.object).size) / 2.0 + BOX_EDGE, BOX_CLEARANCE
         else:
             half, need = m.robot_type(self.robot).radius, ITEM_CLEARANCE
         others = [p for oid, p in self.objects.items() if oid != t.object

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 PROTOCOL_MAJOR = 1
-PROTOCOL_MINOR = 1
+PROTOCOL_MINOR = 2
 PROTOCOL_VERSION: tuple[int, int] = (PROTOCOL_MAJOR, PROTOCOL_MINOR)
 
 # Bounds shared by every message: generous for real use, tight enough that a hostile peer cannot
@@ -77,6 +77,9 @@ LEAVE_REASONS = ("withdrawn", "declined", "yield", "disband", "done", "lost", "t
 NO_BID_REASONS = ("busy", "unsuitable", "committed", "battery", "withdrawn", "other")
 COMMAND_KINDS = ("goto", "push", "grip", "release", "dock", "undock", "dwell", "inspect",
                  "board", "alight", "stop")
+# 1.2: commands that only let go of a task; the world never refuses them for a claim
+# (docs/protocol.md §7).
+RELEASING_KINDS = frozenset({"stop", "release", "alight", "undock"})
 FAULT_KINDS = ("stop_body", "resume_body", "degrade", "displace", "drain")
 NODE_ROLES = ("agent", "world", "monitor", "launcher")
 # `TaskBelief.state` per snapshot role (docs/protocol.md §10.1). A free string on the wire (not
@@ -309,6 +312,11 @@ class Command:
     y: float = num_default(0.0, -1e6, 1e6)
     target: str = ident("")  # object, zone, charger or carrier id
     duration: float = num_default(0.0, 0.0, MAX_TIME)
+    # 1.2: the coalition this command works for (its auction id) and its members, so that the
+    # world lets one coalition at a time work a task (docs/protocol.md §7 "claims"); "" for
+    # commands that serve no coalition (parking, launcher's alights): never arbitrated
+    coalition: str = ident("")
+    members: tuple[str, ...] = items(max_len=1000, ident=True)
 
 
 @dataclass(frozen=True, kw_only=True)

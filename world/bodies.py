@@ -37,6 +37,7 @@ class RobotBody:
     # Last command and what the controller makes of it.
     command: Command | None = None
     task: str = ""
+    coalition: str = ""  # the coalition that command serves (world.claims)
     mode: int = IDLE
     path: list[Point] = field(default_factory=list)  # remaining waypoints (GOTO/DOCK/approach)
     path_goal: Point | None = None  # point the current path was planned to

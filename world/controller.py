@@ -17,9 +17,9 @@ import numpy as np
 import pymunk
 
 from missions.model import Mission, Point
-from protocol.messages import Command
+from protocol.messages import RELEASING_KINDS, Command
 
-from . import avoidance
+from . import avoidance, claims
 from .bodies import DOCK, DWELL, GOTO, IDLE, INSPECT, PUSH, RobotBody
 from .handling import Handling
 from .pushing import Pushing
@@ -62,7 +62,11 @@ class Controller:
         """Adopt `cmd`; returns None, or why it was refused (the body then just holds)."""
         if rb.carrier and cmd.kind not in ("alight", "stop"):
             return "boarded: only alight or stop"  # a rider keeps its task and its seat
+        held = claims.refusal(rb, cmd, self.robots)
+        if held is not None:
+            return held  # the body goes on with what it did (the refused robot's agent yields)
         rb.command, rb.task = cmd, cmd.task
+        rb.coalition = "" if cmd.kind in RELEASING_KINDS else cmd.coalition
         rb.pushing = False
         if cmd.kind != "dock" and rb.docked:
             rb.docked = ""

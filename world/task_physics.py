@@ -97,6 +97,10 @@ def inner(r: Rect, margin: float) -> Rect:
 
 
 SETTLE_NEAR = 0.15  # m: a box this close to its pushers' goal point (both axes) is there
+# m: a box overhanging its zone's edge by this much still lies in it (pressed against what
+# holds it at the edge, it jittered a few millimetres in and out, and every exit restarted
+# its settling time: 3 scouts pushed box-t7 there for 130 s)
+ZONE_SLACK = 0.05
 SETTLE_TIME = 5.0  # s: a box in its zone that got no BLOCK_MOVE nearer its goal this long stays
 
 
@@ -131,7 +135,7 @@ class PushTracker(_Tracker):
         return r
 
     def _settled(self, p, t: float, workers: list[RobotBody]) -> bool:
-        if not self.rect.contains(p.x, p.y):
+        if rect_distance(self.rect, p.x, p.y) > ZONE_SLACK:
             self.nearest = (math.inf, t)
             return False
         goals = [rb.goal for rb in workers if rb.mode == PUSH and rb.box == self.box.id]

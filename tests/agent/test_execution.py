@@ -116,3 +116,18 @@ def test_three_carriers_each_take_their_own_grip_point_and_all_get_ready():
     assert all(c.ready for c in ctls.values()), {r: body(r) for r in ctls}
     reach = GRIPPER.radius + 0.1 + 0.15  # world/handling.py: radius + item radius + reach
     assert all(math.dist(body(r).pos, (9.0, 6.0)) <= reach for r in ctls)
+
+
+def test_a_pushed_box_s_drop_off_keeps_off_its_zone_s_edge():
+    """Pushed to 6 cm from its zone's edge, box-t7 stopped short, 1 cm outside, for good."""
+    from missions.model import Box, Rect, Task, Zone
+    from tests.world.builders import PUSHER, mission, role
+
+    zone = Rect(10.0, 4.0, 11.3, 5.3)  # wholly on the drop-off grid of a 0.6 m box
+    m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=[Box("b", (5.0, 5.0), (0.6, 0.6), 5.0, 0.5)],
+                zones=[Zone("z", zone)],
+                tasks=[Task("p", "push", (role("push"),), object="b", target="z")])
+    ctl = Controller(m, "r1", m.tasks[0], objects={"other": zone.center})
+    x, y = ctl.drop_point()
+    keep = 0.3 + 0.1  # half the box, and room to spare
+    assert zone.xmin + keep <= x <= zone.xmax - keep and zone.ymin + keep <= y <= zone.ymax - keep

@@ -1,7 +1,7 @@
 """Golden bytes: messages encoded by earlier versions keep decoding (docs/protocol.md §Versions).
 
 The files under fixtures/ are frozen. They were written once, by protocol v1.0's codec (v1_0/,
-one per message type of 1.0), by v1.1's (v1_1/: the types and fields 1.1 added) and by hand (v1_7/: a future minor with unknown fields in the envelope, the
+one per message type of 1.0), by v1.1's (v1_1/: the types and fields 1.1 added), by v1.2's (v1_2/) and by hand (v1_7/: a future minor with unknown fields in the envelope, the
 body and nested maps; v2_0/: a foreign major). Never regenerate them to make a test pass: a
 failure here means the wire changed incompatibly. A new minor adds its own directory.
 """
@@ -97,6 +97,14 @@ V1_1: dict[str, tuple[str, int, float, float, object]] = {
 }
 
 
+# What 1.2 added: a command names the coalition it works for and its members (world.claims).
+V1_2: dict[str, tuple[str, int, float, float, object]] = {
+    "command_claim": ("r1", 48, 33.0, 1_700_000_012.0, m.Command(
+        robot="r1", kind="grip", task="carry_1", target="item_1", coalition="carry_1.r1.2",
+        members=("r1", "r2"))),
+}
+
+
 def envelope_of(type_: str, version: tuple[int, int] = (1, 0),
                 table: dict | None = None) -> m.Envelope:
     sender, seq, sim_time, wall_time, body = (V1_0 if table is None else table)[type_]
@@ -107,6 +115,7 @@ def envelope_of(type_: str, version: tuple[int, int] = (1, 0),
 def test_every_message_type_has_a_fixture() -> None:
     assert {p.stem for p in (FIXTURES / "v1_0").glob("*.msgpack")} == set(V1_0)
     assert {p.stem for p in (FIXTURES / "v1_1").glob("*.msgpack")} == set(V1_1)
+    assert {p.stem for p in (FIXTURES / "v1_2").glob("*.msgpack")} == set(V1_2)
     types = set(V1_0) | {body.TYPE for *_, body in V1_1.values()}
     assert types == set(m.BODY_BY_TYPE)
 
@@ -121,6 +130,12 @@ def test_v1_0_fixture_still_decodes_to_its_values(type_: str) -> None:
 def test_v1_1_fixture_still_decodes_to_its_values(name: str) -> None:
     data = (FIXTURES / "v1_1" / f"{name}.msgpack").read_bytes()
     assert decode(data) == envelope_of(name, version=(1, 1), table=V1_1)
+
+
+@pytest.mark.parametrize("name", sorted(V1_2))
+def test_v1_2_fixture_still_decodes_to_its_values(name: str) -> None:
+    data = (FIXTURES / "v1_2" / f"{name}.msgpack").read_bytes()
+    assert decode(data) == envelope_of(name, version=(1, 2), table=V1_2)
 
 
 def test_future_minor_with_unknown_fields_decodes() -> None:

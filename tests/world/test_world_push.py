@@ -165,3 +165,20 @@ def test_pushers_strong_enough_together_but_not_all_at_the_box_sidestep_after_a_
     assert "b1" not in pushing.sidestep  # (the third may still be on its way)
     sim.advance(15.0)
     assert "b1" in pushing.sidestep
+
+
+def test_a_box_held_against_an_obstacle_a_little_over_its_zone_s_edge_is_achieved():
+    """3 scouts pressed box-t7 against what lay in its zone with its edge a centimetre outside:
+    it jittered in and out, every exit restarted its settling time, and it never counted."""
+    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
+    # the wall's west face at 14.58: the box stops with its centre at 14.28, 2 cm short of
+    # lying wholly in the zone [14, 16] x [5, 7]
+    wall = Box("w", (14.88, 6.0), size=(0.6, 1.6), mass=1000.0, friction=0.5)
+    m = mission([("r0", PUSHER, (3.0, 6.0))], boxes=[box, wall],
+                zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
+                tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
+    sim = WorldSim(m, seed=0)
+    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=90.0), box_xy(sim)
+    x, _ = box_xy(sim)
+    assert 14.23 <= x < 14.3  # (not wholly inside: achieved by the slack)
