@@ -133,3 +133,93 @@ def test_the_stall_fallback_honours_a_hold_once_not_every_re_plan_that_postpones
     st.current_plan = lambda now: postponed
     sel = st._unstick(1.0 + grace)
     assert sel is not None and sel.task == "t"
+
+
+def _reference_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int) -> dict:
+    """The robots-mode look-ahead as first written, plainly (what `_robot_plan`, made faster,
+    must still compute exactly): per pass a topological order (the first by latest finish, the
+    others drawn with weights), then each task gets, per role scarcest first, the robots that
+    can be at its start soonest (a robot that failed it last)."""
+    import math
+
+    from agent.costs import FAILURE_PENALTY, execution_time
+    from agent.lookahead import _base_slots, _latest_finish, fixed_tasks
+    from protocol.order import robot_sort_key
+
+    m = b.mission
+    ids = sorted(cls.eligible_for_plan())
+    tasks = {t: b.tasks[t].task for t in ids}
+    fixed_end = {f.task: f.end for f in fixed_tasks(b, t0)}
+    prio = _latest_finish(m, tasks, fixed_end, t0)
+    rng = random.Random(seed)
+    best = None
+    for p in range(max(1, min(passes, 12)) if ids else 1):
+        pending = {t: sum(1 for d in task.deps if d in tasks) for t, task in tasks.items()}
+        eligible, order = sorted(t for t, n in pending.items() if n == 0), []
+        while eligible:
+            if p == 0:
+                pick = min(eligible, key=lambda t: (prio[t], t))
+            else:
+                worst = max(prio[t] for t in eligible)
+                pick = rng.choices(eligible, weights=[worst - prio[t] + 1.0 for t in eligible])[0]
+            eligible.remove(pick)
+            order.append(pick)
+            eligible += [s for s, st_ in tasks.items() if pick in st_.deps
+                         and (pending.__setitem__(s, pending[s] - st_.deps.count(pick))
+                              or pending[s] == 0)]
+            eligible.sort()
+        slots = {r: (s.free_at, s.pos) for r, s in _base_slots(b, t0).items()}
+        finish, planned = {}, {}
+        for tid in order:
+            task = tasks[tid]
+            es = t0 if task.window is None else max(t0, task.window[0])
+            for d in task.deps:
+                es = max(es, finish.get(d, fixed_end.get(d, t0)))
+            sx, sy = m.task_start(task)
+            able = lambda caps: [r for r in slots if m.robot_type(r).has_all(caps)]  # noqa
+            used, chosen = set(), []
+            for i in sorted(range(len(task.roles)), key=lambda i: len(able(task.roles[i].caps))):
+                cands = []
+                for r in able(task.roles[i].caps):
+                    if r not in used:
+                        free, (px, py) = slots[r]
+                        speed = max(m.robot_type(r).speed, 1e-6)
+                        arrive = free + math.hypot(px - sx, py - sy) / speed
+                        rank = arrive + (FAILURE_PENALTY if r in b.tasks[tid].penalized else 0.0)
+                        cands.append((rank, robot_sort_key(r), arrive, r))
+                if len(cands) < task.roles[i].count:
+                    chosen = None
+                    break
+                for _, _, arrive, r in sorted(cands)[:task.roles[i].count]:
+                    used.add(r)
+                    chosen.append((r, arrive))
+            if chosen is None:
+                continue
+            members = tuple(r for r, _ in chosen)
+            start = max([es] + [a for _, a in chosen])
+            end = start + execution_time(m, task, min(m.robot_type(r).speed for r in members))
+            finish[tid], planned[tid] = end, (start, end, members)
+            for r in members:
+                slots[r] = (end, m.task_end(task))
+        ms = max([t0] + [f for _, f, _ in planned.values()] + list(fixed_end.values()))
+        total = sum(f for _, f, _ in planned.values())
+        if best is None or (ms, total) < (best[0], best[1]):
+            best = (ms, total, planned)
+    return best[2]
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), tasks=st.integers(4, 30), robots=st.integers(2, 12))
+def test_the_fast_robots_mode_look_ahead_plans_exactly_as_the_plain_one(seed, tasks, robots):
+    from agent.lookahead import _robot_plan
+    from missions.generate import random_mission
+
+    m = random_mission(tasks, robots, seed=seed)
+    core, _ = started_core(m, m.robots[0].id)
+    rng = random.Random(seed)
+    for r in rng.sample([r.id for r in m.robots], k=min(2, len(m.robots))):
+        for t in rng.sample([t.id for t in m.tasks], k=2):
+            core.b.tasks[t].penalized.add(r)  # (who failed which task matters too)
+    got = _robot_plan(core.b, core.cls, 3.0, 8, seed)
+    want = _reference_plan(core.b, core.cls, 3.0, 8, seed)
+    assert {t: (pt.start, pt.finish, pt.members) for t, pt in got.tasks.items()} == want
