@@ -260,9 +260,14 @@ class DecisionCore:
             self._set_world_robots(ts, ev.robots)
         if ev.state == "interrupted":
             self._set_world_robots(ts, ev.robots)  # (those it names are the ones left on it)
-        if ev.state in ("started", "progress") and ev.robots:
+        if ev.state in ("started", "progress"):
+            # (an empty list is news too: whoever worked it left, and a robot that gave it up
+            # and drove away was otherwise believed on it for ever, so nobody took it)
             self._set_world_robots(ts, ev.robots)
             self._yield_to_working(ev.task, {r for r in ev.robots if r in self.b.alive})
+            if not ev.robots and ts.started_at >= 0 and self.b.live_coalition(ev.task) is None:
+                ts.started_at = -1.0  # nobody on it, nobody holds it: free to plan again
+                self.b.version += 1
         if ev.state == "blocked" and ev.reqno > 0:
             if ev.reqno > ts.reqno_hint:
                 ts.reqno_hint = ev.reqno

@@ -234,6 +234,25 @@ def test_a_task_the_world_sees_others_work_on_is_not_free_even_without_their_awa
     assert "t" in core.cls.of("active")
 
 
+def test_a_task_the_world_says_nobody_works_any_more_is_free_again():
+    """A lone pusher gave its push up (no progress) and drove away: the world's next event
+    named nobody on the task, but every robot kept believing the robot that left still worked
+    it, and nobody took it for 590 s (30 robots, t45)."""
+    from agent.events import Tick, WorldTask
+    from protocol.messages import TaskEvent
+
+    m = dwell_mission(task("t", "x", 1, 5), fleet="a = 2")
+    core, _ = started_core(m, "r1")
+    core.handle(WorldTask(0.5, TaskEvent(task="t", state="started", progress=0.1, robots=("r2",)),
+                          0.5))
+    assert core.b.in_execution("t")
+    core.handle(WorldTask(9.0, TaskEvent(task="t", state="progress", progress=0.1, robots=()),
+                          9.0))
+    core.handle(Tick(9.5))
+    c = core.b.live_coalition("t")
+    assert c is not None and "r1" in c.members  # (r2 left it: it takes it)
+
+
 def test_a_ready_member_says_it_again_until_the_world_sees_the_task_start():
     """A member that subscribed to a task's joins after a peer said ready would wait for that
     peer for ever (the synchronised start never comes): ready is repeated every join_repeat s
