@@ -103,7 +103,7 @@ def run_world(mission_file: Path, connect: list[str], *, speed: float = 1.0, see
         bus.close()
     s = rt.stats
     print(f"WORLD_DONE t={sim.time:.2f} commands={s.commands} refused={s.refused} "
-          f"events={s.events} states={s.states}", flush=True)
+          f"held={s.held} events={s.events} states={s.states}", flush=True)
 
 
 def register(app: typer.Typer) -> None:

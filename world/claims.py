@@ -22,6 +22,8 @@ from protocol.messages import RELEASING_KINDS, Command
 
 from .bodies import RobotBody
 
+HELD = "held by coalition"  # in every claim refusal's reason (counted apart by the world)
+
 
 def refusal(rb: RobotBody, cmd: Command, robots: Iterable[RobotBody]) -> str | None:
     """Why `cmd` from `rb` may not be adopted now (another coalition holds its task), or None."""
@@ -35,4 +37,4 @@ def refusal(rb: RobotBody, cmd: Command, robots: Iterable[RobotBody]) -> str | N
     if not outside:
         return None
     names = ", ".join(r for r, _ in outside)
-    return f"task {cmd.task} held by coalition {outside[0][1]} ({names})"
+    return f"task {cmd.task} {HELD} {outside[0][1]} ({names})"

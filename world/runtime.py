@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from protocol.bus import Bus
 from protocol.messages import Command, Envelope, Fault, Snapshot
 
+from . import claims
 from .sim import CONTROL_EVERY, WorldSim
 from .space import DT
 from .telemetry import AgentTelemetry
@@ -45,6 +46,7 @@ FrameHook = Callable[[WorldSim], None]
 class RuntimeStats:
     commands: int = 0
     refused: int = 0
+    held: int = 0  # of those, held back because another coalition works the task (claims)
     stale: int = 0  # commands older than one already applied (late or duplicated copies)
     faults: int = 0
     states: int = 0
@@ -108,6 +110,8 @@ class WorldRuntime:
         self.stats.commands += 1
         if not self.sim.apply(body):
             self.stats.refused += 1
+            if claims.HELD in self.sim.last_refusal.get(body.robot, ""):
+                self.stats.held += 1
             log.info("refused %s for %s: %s", body.kind, body.robot,
                      self.sim.last_refusal.get(body.robot, "?"))
 

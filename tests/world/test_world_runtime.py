@@ -90,6 +90,21 @@ def test_a_command_for_another_robot_is_not_obeyed():
     assert rt.sim.bodies.robots["r2"].last_pos == (2.0, 8.0)
 
 
+def test_commands_held_back_for_another_coalition_are_counted_apart():
+    net, rt, r1, mon, got = setup()
+    r2 = net.bus("r2", "rt")
+    r1.publish(Command(robot="r1", kind="push", task="p", target="b", x=10.0, y=6.0,
+                       coalition="p.r1.1", members=("r1",)))
+    net.flush()
+    rt.run_until(0.5)
+    r2.publish(Command(robot="r2", kind="push", task="p", target="b", x=10.0, y=6.0,
+                       coalition="p.r2.1", members=("r2",)))
+    r2.publish(Command(robot="r2", kind="grip", target="nothing"))  # refused, not held
+    net.flush()
+    rt.run_until(1.0)
+    assert (rt.stats.refused, rt.stats.held) == (2, 1)
+
+
 def test_faults_arrive_on_the_fault_keys():
     net, rt, r1, mon, got = setup()
     launcher = net.bus("launcher", "rt")
