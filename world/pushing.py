@@ -35,6 +35,7 @@ SIDESTEP_PARTIAL_AFTER = 15.0  # s: the same when only some of them reach the bo
 SIDESTEP_TIME = 6.0
 SIDESTEP_WAY = 1.0
 STUCK_STEP = 0.05
+BOX_MARGIN = 0.1  # m kept between a pushed box and the other boxes in its way
 
 Follow = Callable[[RobotBody, Point, float], tuple[float, float]]
 
@@ -94,15 +95,19 @@ class Pushing:
                 way, k, dx, dy, h, w = chosen[0]
                 self.faces[bx.id] = k
                 return dx, dy, h, w, max(way, SIDESTEP_WAY)
-        best = max(usable or faces)
-        cur = faces[self.faces.get(bx.id, best[1])]
-        if cur not in usable and usable:
-            cur = best
-        elif best is not cur and (best[0] > FACE_SWITCH * cur[0] or cur[0] < PUSH_DONE):
+        # Faces whose way is open (no other box in it for PUSH_DONE at least) go first, ranked
+        # by how far they can go unobstructed: a box pushed along the axis with more way to go
+        # ran into another box lying there and was stuck for 60 s (3 pushers, 30 robots).
+        opened = [(e, *f[1:]) for f in usable
+                  if (e := min(f[0], self._clear(bx, bpx, bpy, f[2], f[3]))) >= PUSH_DONE]
+        pool = opened or usable or faces
+        best = max(pool)
+        cur = next((f for f in pool if f[1] == self.faces.get(bx.id, best[1])), best)
+        if best is not cur and (best[0] > FACE_SWITCH * cur[0] or cur[0] < PUSH_DONE):
             cur = best
         self.faces[bx.id] = cur[1]
-        way, _, dx, dy, h, w = cur
-        return dx, dy, h, w, way
+        _, k, dx, dy, h, w = cur
+        return dx, dy, h, w, faces[k][0]  # (the way left to the goal: ease-in, and done)
 
     def _watch(self, bx: BoxBody, row: list[float], group: list[RobotBody], t: float) -> None:
         """Notice a box its pushers press on that has not moved (see SIDESTEP_AFTER)."""
@@ -156,6 +161,25 @@ class Pushing:
             for col, (_, _, rid) in enumerate(row_members):
                 slots[rid] = (laterals[col], h + r + 0.02 + (k // first) * spacing)
         return face, spacing, slots
+
+    def _clear(self, bx: BoxBody, x: float, y: float, dx: float, dy: float) -> float:
+        """How far box `bx` at (x, y) can travel along (dx, dy) before it comes within
+        BOX_MARGIN of another box (bounding circles)."""
+        e = math.hypot(*bx.half)
+        room = math.inf
+        for other in self.boxes.values():
+            if other is bx:
+                continue
+            o = other.body.position
+            vx, vy = o.x - x, o.y - y
+            along = vx * dx + vy * dy
+            if along <= 0.0:
+                continue
+            reach = e + math.hypot(*other.half) + BOX_MARGIN
+            perp = abs(vx * dy - vy * dx)
+            if perp < reach:
+                room = min(room, max(0.0, along - math.sqrt(reach * reach - perp * perp)))
+        return room
 
     def _room(self, x: float, y: float, dx: float, dy: float, extent: float) -> float:
         """How far the box can travel along (dx, dy) before it meets a wall (a rotated box

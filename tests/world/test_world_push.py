@@ -182,3 +182,18 @@ def test_a_box_held_against_an_obstacle_a_little_over_its_zone_s_edge_is_achieve
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=90.0), box_xy(sim)
     x, _ = box_xy(sim)
     assert 14.23 <= x < 14.3  # (not wholly inside: achieved by the slack)
+
+
+def test_a_box_goes_round_another_box_lying_in_its_way_without_touching_it():
+    """Pushed along the axis with more way to go, box-t4 ran into a box lying there and its
+    three pushers were stuck for 60 s; the way along the other axis was open."""
+    box = Box("b1", (12.0, 8.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
+    other = Box("w", (7.0, 8.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
+    m = mission([("r0", PUSHER, (13.5, 8.0))], boxes=[box, other],
+                zones=[Zone("goal", Rect(1.0, 3.0, 3.0, 5.0))],
+                tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
+    sim = WorldSim(m, seed=0)
+    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=2.0, y=4.0))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=60.0), box_xy(sim)
+    w = next(o for o in sim.state().objects if o.id == "w")
+    assert abs(w.x - 7.0) < 0.02 and abs(w.y - 8.0) < 0.02
