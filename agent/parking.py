@@ -13,8 +13,11 @@ import math
 
 from missions.model import Mission, Point, Rect
 
-PARK_MARGIN = 0.5  # m: a robot this close to a zone (or inside) is in the way
-PARK_CLEAR = 1.0  # m beyond the zone's edge where it parks
+# m: a robot this close to a zone (or inside) is in the way. At 0.5 m, with robots parked 1 m
+# out, thirteen robots stood in a band 0.4-1.9 m off a zone's edge (30 robots, zone west), and
+# a 3-robot push could not get its box through them into the zone for 470 s.
+PARK_MARGIN = 1.5
+PARK_CLEAR = 2.5  # m beyond the zone's edge where it parks: room for a box and its pushers
 
 
 def _grown(r: Rect, d: float) -> Rect:

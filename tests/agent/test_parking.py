@@ -32,6 +32,17 @@ def test_a_robot_in_a_zone_in_use_parks_just_outside_it():
     assert park_spot(m, (1.0, 1.0), 0.25, {zid}) is None  # far from it: in nobody's way
 
 
+def test_a_robot_standing_a_metre_off_a_zone_in_use_clears_its_approach():
+    """A band of idle robots 0.4-1.9 m off zone west kept a 3-robot push out for 470 s."""
+    from missions.generate import random_mission
+
+    m = random_mission(20, 10, seed=1)
+    west = zone(m, "west")
+    near = (west.center[0], west.ymax + 1.0)
+    spot = park_spot(m, near, 0.25, {"west"})
+    assert spot is not None and spot[1] - west.ymax >= 2.0
+
+
 def test_against_a_wall_it_goes_round_the_zone_instead():
     from missions.generate import random_mission
 
