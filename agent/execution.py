@@ -39,8 +39,12 @@ HOLD_FACTOR = 3.0  # ... at the latest, when the world did not report the point 
 GRIP_WAIT = 1.0  # seconds for a grip to show in the body state before fetching again
 # The world grips an item within robot radius + item radius + 0.15 m (world/handling.py): a
 # body stopped that close (the last centimetres blocked by a wall or a crowd) need not get
-# closer, it grips from there.
-GRIP_MARGIN = 0.1
+# closer, it grips from there. (At 0.1 a carrier the world had stopped 0.48 m from its item,
+# within the world's 0.5 m, waited there for ever: 30 robots, t39.)
+GRIP_MARGIN = 0.149
+# sim s a body may stand still short of its approach goal before it is sent there again (the
+# world stops a robot near a goal something occupies: once the crowd has gone it gets there)
+REAPPROACH_AFTER = 5.0
 # The members of a carry by several robots each take their own grip point round the item (slot
 # k of n at angle 2 pi k / n, just beyond touching): all driving to the item's centre, the last
 # ones stopped 0.5-0.8 m off behind the first and never gripped (3-robot carries at 30 robots
@@ -93,6 +97,7 @@ class Controller:
     objects: dict[str, Point] = field(default_factory=dict)  # live object positions
     issued: list[Command] = field(default_factory=list)
     _drop_at: Point | None = None  # the carry's drop-off point, chosen when it is first needed
+    _still_since: float = -1.0  # approaching: since when the body stands still short of it
 
     # ---------------------------------------------------------------- public
     def begin(self, body: Body) -> list[Command]:
@@ -105,9 +110,18 @@ class Controller:
         return [self._cmd("goto", x=p[0], y=p[1])]
 
     def on_body(self, body: Body, now: float) -> list[Command]:
-        """React to a body update: arrivals complete the approach and work steps."""
-        if self.phase == "approach" and self._arrived(body):
-            self.phase = "ready"
+        """React to a body update: arrivals complete the approach and work steps; a body that
+        stopped short of its approach goal is sent there again now and then."""
+        if self.phase == "approach":
+            if self._arrived(body):
+                self.phase = "ready"
+            elif body.moving or self.goal is None:
+                self._still_since = -1.0
+            elif self._still_since < 0.0:
+                self._still_since = now
+            elif now - self._still_since >= REAPPROACH_AFTER:
+                self._still_since = now
+                return [self._cmd("goto", x=self.goal[0], y=self.goal[1])]
             return []
         if self.phase == "work":
             return self._advance(body, now)

@@ -131,3 +131,24 @@ def test_a_pushed_box_s_drop_off_keeps_off_its_zone_s_edge():
     x, y = ctl.drop_point()
     keep = 0.3 + 0.1  # half the box, and room to spare
     assert zone.xmin + keep <= x <= zone.xmax - keep and zone.ymin + keep <= y <= zone.ymax - keep
+
+
+def test_a_carrier_the_world_stopped_within_its_grip_reach_has_arrived():
+    """The world grips within radius + item radius + 0.15 m; a carrier it stopped 0.48 m from
+    its item (0.13 beyond touching) waited there for ever, counting itself not arrived."""
+    ctl, m = carry_controller()
+    ctl.begin(Body(x=1.0, y=1.0))
+    touching = m.robot_type(ctl.robot).radius + m.item("cylinder").radius
+    ctl.on_body(Body(x=6.0 + touching + 0.13, y=7.0), 1.0)
+    assert ctl.phase == "ready"
+
+
+def test_a_body_standing_still_short_of_its_approach_goal_is_sent_there_again():
+    ctl, _ = carry_controller()
+    first = ctl.begin(Body(x=1.0, y=1.0))
+    short = Body(x=3.0, y=4.0)  # stopped (by a crowd) 4 m short of the item
+    assert ctl.on_body(short, 10.0) == [] and ctl.on_body(short, 14.0) == []
+    again = ctl.on_body(short, 15.0)
+    assert [(c.kind, c.x, c.y) for c in again] == [(c.kind, c.x, c.y) for c in first]
+    assert ctl.on_body(Body(x=3.5, y=4.5, moving=True), 16.0) == []  # on its way again
+    assert ctl.on_body(short, 17.0) == [] and ctl.on_body(short, 21.9) == []
