@@ -38,7 +38,16 @@ def work_distance(mission: Mission, task: Task) -> float:
     if task.type == "inspect":
         pts = task.points
         return sum(distance(pts[i], pts[i + 1]) for i in range(len(pts) - 1))
+    if task.type == "push":
+        return push_way(start, end)
     return distance(start, end)
+
+
+def push_way(a: Point, b: Point) -> float:
+    """Metres a box travels from `a` to `b`: the world pushes it square on one face, along one
+    axis at a time (docs/world.md), so the way is the sum of the two (a box lying square; the
+    straight line under-estimated pushes by up to 41 %, and the plans counted on it)."""
+    return abs(a[0] - b[0]) + abs(a[1] - b[1])
 
 
 def execution_time(mission: Mission, task: Task, speed: float) -> float:

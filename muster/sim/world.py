@@ -19,7 +19,7 @@ import random
 from dataclasses import dataclass, field
 
 from agent.classify import can_fill
-from agent.costs import PUSH_SPEED_FACTOR
+from agent.costs import PUSH_SPEED_FACTOR, push_way
 from agent.events import BodyUpdate
 from missions.model import Mission, Point, Task, distance
 from protocol.messages import Command, ObjectState, TaskEvent
@@ -396,7 +396,7 @@ class SimWorld:
         tp.blocked_since = -1.0
         goal = self.m.task_end(t)
         speed = min(self.m.robot_type(r).speed for r in pushers) * PUSH_SPEED_FACTOR
-        d = 0.0 if self.m.zero_travel else distance(self.boxes[t.object], goal)
+        d = 0.0 if self.m.zero_travel else push_way(self.boxes[t.object], goal)
         tp.running_since = self.now
         tp.robots = tuple(pushers)
         tp.done_work = d / max(speed, 1e-6) * tp.scale  # seconds until the box arrives
