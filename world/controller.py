@@ -65,7 +65,9 @@ class Controller:
         held = claims.refusal(rb, cmd, self.robots)
         if held is not None:
             return held  # the body goes on with what it did (the refused robot's agent yields)
-        rb.command, rb.task = cmd, cmd.task
+        # A stopped robot works on nothing (it was counted in `task_event.robots` of the task
+        # its stop named, and a second coalition's robot, held back by no one, joined it).
+        rb.command, rb.task = cmd, ("" if cmd.kind == "stop" else cmd.task)
         rb.coalition = "" if cmd.kind in RELEASING_KINDS else cmd.coalition
         rb.pushing = False
         if cmd.kind != "dock" and rb.docked:

@@ -71,3 +71,12 @@ def test_other_tasks_are_not_affected():
     sim = sim3()
     assert sim.apply(work("g1", "c1.g1.1"))
     assert sim.apply(work("g2", "x.g2.1", task="other"))
+
+
+def test_a_stopped_robot_is_on_no_task_any_more():
+    """Stopped with its task named, a robot stayed counted on the task (task_event.robots)."""
+    sim = sim3()
+    assert sim.apply(work("g1", "c1.g1.1"))
+    assert sim.bodies.robots["g1"].task == "c1"
+    assert sim.apply(Command(robot="g1", kind="stop", task="c1", coalition="c1.g1.1"))
+    assert sim.bodies.robots["g1"].task == ""
