@@ -228,6 +228,12 @@ def register(bench_app: typer.Typer) -> None:
             sizes = parse_sizes(robots)
             if not speed > 0:
                 raise UsageError(f"--speed must be > 0, got {speed}")
+            if keep:
+                taken = [f"run-{n}" for n in sizes if (Path(keep) / f"run-{n}").exists()]
+                if taken:  # (muster up refuses a run directory that exists, and the old
+                    # summary would then have been read as this run's)
+                    raise UsageError(f"--keep {keep}: {', '.join(taken)} already there from "
+                                     "an earlier bench; move it away or keep elsewhere")
             out: list[dict] = []
             with tempfile.TemporaryDirectory(prefix="muster-scale-") as tmp:
                 work = Path(keep) if keep else Path(tmp)

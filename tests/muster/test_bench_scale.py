@@ -80,3 +80,14 @@ def test_a_small_size_runs_for_real(tmp_path):
     assert r["detection_ms"]["n"] == 1 and r["detection_ms"]["max"] < 1000
     assert r["agent_pss_mb"]["max"] > 10 and r["cpu_seconds_per_agent"] > 0
     assert "muster bench scale" in done.stdout and "makespan ratio" in done.stdout
+
+
+def test_a_kept_run_directory_from_an_earlier_bench_is_not_read_as_a_new_run(tmp_path):
+    """The earlier run's summary was read back as the new run's (a 100-robot 'run' of 1 s)."""
+    (tmp_path / "run-10").mkdir()
+    (tmp_path / "run-10" / "summary.json").write_text("{}")
+    done = subprocess.run([sys.executable, "-m", "muster", "bench", "scale", "--robots", "10",
+                           "--keep", str(tmp_path)], cwd=REPO, text=True, capture_output=True,
+                          timeout=60)
+    assert done.returncode == 2 and "run-10 already there" in done.stdout + done.stderr
+    assert "Traceback" not in done.stdout + done.stderr
