@@ -1,9 +1,10 @@
 """From the world's telemetry to the core's `BodyUpdate`s (what the sim world reports directly).
 
-`world/body/<robot>` arrives up to 10 times per sim second while the body moves; the core needs to hear
-about its own body when something it reacts to changed (arrival: the moving flag; a grip: the
-held item; a fault: stopped; a refused command: the task) or the position moved noticeably, and at least every PERIOD sim
-seconds so its battery and position stay fresh. Pure: sim time is passed in.
+`world/body/<robot>` arrives up to 10 times per sim second while the body moves; the core needs
+to hear about its own body when something it reacts to changed (arrival: the moving flag; a
+grip: the held item; a fault: stopped; a refused command: the task) or the position moved
+noticeably, and at least every PERIOD sim seconds so its battery and position stay fresh. Pure:
+sim time is passed in.
 """
 
 from __future__ import annotations
@@ -40,5 +41,5 @@ class BodyFeed:
 
     @staticmethod
     def _changed(a: BodyUpdate, b: BodyUpdate) -> bool:
-        return (a.moving != b.moving or a.carrying != b.carrying or a.stopped != b.stopped or a.task != b.task
-                or math.hypot(a.x - b.x, a.y - b.y) > MOVED)
+        return (a.moving != b.moving or a.carrying != b.carrying or a.stopped != b.stopped
+                or a.task != b.task or math.hypot(a.x - b.x, a.y - b.y) > MOVED)

@@ -18,7 +18,7 @@ from protocol.messages import (RELEASING_KINDS, Auction, Award, Bid, Body, Comma
                                TaskEvent)
 
 from .auction import Round, missing_roles
-from .beliefs import Beliefs, OpenAuction
+from .beliefs import Beliefs, OpenAuction, TaskState
 from .classify import Classifier
 from .coalition import Coalition, robot_sort_key
 from .costs import task_cost
@@ -266,8 +266,7 @@ class DecisionCore:
             self._set_world_robots(ts, ev.robots)
             self._yield_to_working(ev.task, {r for r in ev.robots if r in self.b.alive})
             if not ev.robots and ts.started_at >= 0 and self.b.live_coalition(ev.task) is None:
-                ts.started_at = -1.0  # nobody on it, nobody holds it: free to plan again
-                self.b.version += 1
+                self._unstart(ts)  # nobody on it, nobody holds it
         if ev.state == "blocked" and ev.reqno > 0:
             if ev.reqno > ts.reqno_hint:
                 ts.reqno_hint = ev.reqno
@@ -771,6 +770,10 @@ class DecisionCore:
         others = set(ts.world_robots) - c.left - set(c.members)
         if others & self.b.alive:
             return
+        self._unstart(ts)
+
+    def _unstart(self, ts: TaskState) -> None:
+        """A task the world saw started that nobody works or holds now: free to plan again."""
         ts.started_at, ts.world_robots = -1.0, ()
         self.b.version += 1
 

@@ -419,4 +419,3 @@ def _choose_members(table: _PlanTable, tid: str, free_at: dict[str, float],
             used.add(r)
             chosen.append((r, arrive))
     return chosen
-

@@ -78,7 +78,7 @@ NO_BID_REASONS = ("busy", "unsuitable", "committed", "battery", "withdrawn", "ot
 COMMAND_KINDS = ("goto", "push", "grip", "release", "dock", "undock", "dwell", "inspect",
                  "board", "alight", "stop")
 # 1.2: commands that only let go of a task; the world never refuses them for a claim
-# (docs/protocol.md §7).
+# (docs/protocol.md §17.1).
 RELEASING_KINDS = frozenset({"stop", "release", "alight", "undock"})
 FAULT_KINDS = ("stop_body", "resume_body", "degrade", "displace", "drain")
 NODE_ROLES = ("agent", "world", "monitor", "launcher")
@@ -313,7 +313,7 @@ class Command:
     target: str = ident("")  # object, zone, charger or carrier id
     duration: float = num_default(0.0, 0.0, MAX_TIME)
     # 1.2: the coalition this command works for (its auction id) and its members, so that the
-    # world lets one coalition at a time work a task (docs/protocol.md §7 "claims"); "" for
+    # world lets one coalition at a time work a task (docs/protocol.md §17.1 "claims"); "" for
     # commands that serve no coalition (parking, launcher's alights): never arbitrated
     coalition: str = ident("")
     members: tuple[str, ...] = items(max_len=1000, ident=True)

@@ -1,6 +1,6 @@
 """One coalition at a time on a task: the world's arbitration of commands (docs/world.md).
 
-Robots settle among themselves which coalition does a task (docs/protocol.md §6, the crossing
+Robots settle among themselves which coalition does a task (docs/protocol.md §15.6, the crossing
 rule), but only as fast as their messages travel: on a starved machine two robots that each
 awarded themselves the same task a second apart heard of each other only after both had started,
 and the task was worked twice for seconds. The world is where the work physically happens, so it

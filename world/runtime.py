@@ -109,11 +109,11 @@ class WorldRuntime:
         self._last_cmd[env.sender] = order
         self.stats.commands += 1
         if not self.sim.apply(body):
+            why = self.sim.last_refusal.get(body.robot, "?")
             self.stats.refused += 1
-            if claims.HELD in self.sim.last_refusal.get(body.robot, ""):
+            if claims.HELD in why:
                 self.stats.held += 1
-            log.info("refused %s for %s: %s", body.kind, body.robot,
-                     self.sim.last_refusal.get(body.robot, "?"))
+            log.info("refused %s for %s: %s", body.kind, body.robot, why)
 
     def _on_liveliness(self, node: str, alive: bool) -> None:
         """A robot whose agent died lets go of what it holds, stops and leaves the floor: the
