@@ -20,13 +20,19 @@ from agent_kit import QUIET
 DT = 0.1
 
 
+def two_grippers_one_carry():
+    """g1 and g2 far from each other, equally far from the item of the one carry c1."""
+    return mission([("g1", GRIPPER, (4.0, 3.0)), ("g2", GRIPPER, (4.0, 9.0))],
+                   items=[Item("it", (8.0, 6.0))],
+                   zones=[Zone("dock", Rect(14.0, 5.0, 16.0, 7.0))],
+                   tasks=[Task("c1", "carry", (role("gripper"),), object="it", target="dock")])
+
+
 def run(cut_until: float, horizon: float = 60.0) -> tuple[WorldSim, list[set[str]], dict, set]:
     """Two robots that cannot hear each other (not even each other's liveliness) until
     `cut_until` (sim s): each plans alone and awards itself the task. Returns the world, the
     coalitions seen on the task at each step, the cores, and the coalitions commands named."""
-    m = mission([("g1", GRIPPER, (4.0, 3.0)), ("g2", GRIPPER, (4.0, 9.0))],
-                items=[Item("it", (8.0, 6.0))], zones=[Zone("dock", Rect(14.0, 5.0, 16.0, 7.0))],
-                tasks=[Task("c1", "carry", (role("gripper"),), object="it", target="dock")])
+    m = two_grippers_one_carry()
     sim = WorldSim(m, seed=1)
     cores = {r: DecisionCore(m, r, "dptss", QUIET) for r in ("g1", "g2")}
     feeds = {r: BodyFeed(r) for r in cores}
@@ -89,9 +95,7 @@ def test_the_refused_robot_yields_to_the_one_the_world_sees_working():
 def test_a_robot_whose_command_was_refused_asks_again_once_the_task_is_free():
     """g2's goto is refused while g1 holds the task; g1 lets go (stop); g2's core sees its body
     still off the task and commands it again (RESEND_AFTER later), and this time it is adopted."""
-    m = mission([("g1", GRIPPER, (4.0, 3.0)), ("g2", GRIPPER, (4.0, 9.0))],
-                items=[Item("it", (8.0, 6.0))], zones=[Zone("dock", Rect(14.0, 5.0, 16.0, 7.0))],
-                tasks=[Task("c1", "carry", (role("gripper"),), object="it", target="dock")])
+    m = two_grippers_one_carry()
     sim = WorldSim(m, seed=1)
     assert sim.apply(Command(robot="g1", kind="goto", task="c1", x=8.0, y=6.0,
                              coalition="c1.g1.1", members=("g1",)))

@@ -129,14 +129,22 @@ def test_a_box_is_achieved_at_its_goal_in_the_zone_not_where_it_crossed_the_edge
     assert abs(x - 15.0) <= 0.15 and abs(y - 6.0) <= 0.15
 
 
-def test_a_box_that_cannot_reach_its_goal_in_the_zone_is_achieved_where_it_rests():
-    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
-    wall = Box("w", (15.0, 6.0), size=(0.6, 1.6), mass=1000.0, friction=0.5)  # on the goal
-    m = mission([("r0", PUSHER, (3.0, 6.0))], boxes=[box, wall],
-                zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
+def lone_push_past(other: Box, box_at=(8.0, 6.0), robot_at=(3.0, 6.0),
+                   zone=Rect(14.0, 5.0, 16.0, 7.0)) -> WorldSim:
+    """One pusher set to push a light box b1 to the centre of `zone`, box `other` lying there
+    too (in its way or in the zone)."""
+    box = Box("b1", box_at, size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
+    m = mission([("r0", PUSHER, robot_at)], boxes=[box, other], zones=[Zone("goal", zone)],
                 tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
     sim = WorldSim(m, seed=0)
-    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    x, y = zone.center
+    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=x, y=y))
+    return sim
+
+
+def test_a_box_that_cannot_reach_its_goal_in_the_zone_is_achieved_where_it_rests():
+    sim = lone_push_past(Box("w", (15.0, 6.0), size=(0.6, 1.6), mass=1000.0,  # on the goal
+                             friction=0.5))
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=90.0)
     x, y = box_xy(sim)
     assert 14.3 <= x <= 15.7 and 5.3 <= y <= 6.7
@@ -170,15 +178,9 @@ def test_pushers_strong_enough_together_but_not_all_at_the_box_sidestep_after_a_
 def test_a_box_held_against_an_obstacle_a_little_over_its_zone_s_edge_is_achieved():
     """3 scouts pressed box-t7 against what lay in its zone with its edge a centimetre outside:
     it jittered in and out, every exit restarted its settling time, and it never counted."""
-    box = Box("b1", (8.0, 6.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
     # the wall's west face at 14.58: the box stops with its centre at 14.28, 2 cm short of
     # lying wholly in the zone [14, 16] x [5, 7]
-    wall = Box("w", (14.88, 6.0), size=(0.6, 1.6), mass=1000.0, friction=0.5)
-    m = mission([("r0", PUSHER, (3.0, 6.0))], boxes=[box, wall],
-                zones=[Zone("goal", Rect(14.0, 5.0, 16.0, 7.0))],
-                tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
-    sim = WorldSim(m, seed=0)
-    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=15.0, y=6.0))
+    sim = lone_push_past(Box("w", (14.88, 6.0), size=(0.6, 1.6), mass=1000.0, friction=0.5))
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=90.0), box_xy(sim)
     x, _ = box_xy(sim)
     assert 14.23 <= x < 14.3  # (not wholly inside: achieved by the slack)
@@ -187,13 +189,9 @@ def test_a_box_held_against_an_obstacle_a_little_over_its_zone_s_edge_is_achieve
 def test_a_box_goes_round_another_box_lying_in_its_way_without_touching_it():
     """Pushed along the axis with more way to go, box-t4 ran into a box lying there and its
     three pushers were stuck for 60 s; the way along the other axis was open."""
-    box = Box("b1", (12.0, 8.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
     other = Box("w", (7.0, 8.0), size=(0.6, 0.6), mass=mass_for(1), friction=0.5)
-    m = mission([("r0", PUSHER, (13.5, 8.0))], boxes=[box, other],
-                zones=[Zone("goal", Rect(1.0, 3.0, 3.0, 5.0))],
-                tasks=[Task("p1", "push", (role("push"),), object="b1", target="goal")])
-    sim = WorldSim(m, seed=0)
-    assert sim.apply(Command(robot="r0", kind="push", task="p1", target="b1", x=2.0, y=4.0))
+    sim = lone_push_past(other, box_at=(12.0, 8.0), robot_at=(13.5, 8.0),
+                         zone=Rect(1.0, 3.0, 3.0, 5.0))
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=60.0), box_xy(sim)
     w = next(o for o in sim.state().objects if o.id == "w")
     assert abs(w.x - 7.0) < 0.02 and abs(w.y - 8.0) < 0.02
