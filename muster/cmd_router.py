@@ -12,6 +12,21 @@ import typer
 from .errors import UsageError, user_errors
 
 CLOSE_GRACE = 5.0  # wall s a stopping router gives its session's close
+ALARM_AFTER = 8  # wall s (whole): then the kernel ends the process, GIL or not
+
+
+def arm_exit(grace: float = CLOSE_GRACE, alarm_after: int = ALARM_AFTER) -> None:
+    """Make sure a stopping process ends even when its session's close hangs.
+
+    After `grace` a thread calls os._exit(0). That thread needs the GIL, and a close that hangs
+    inside zenoh while holding it starves the thread (seen once in CI: a router outlived the 20 s
+    of its test after its launcher was SIGKILLed). So SIGALRM, left at its default action, also
+    ends the process after `alarm_after`: the kernel acts on it without running Python."""
+    killer = threading.Timer(grace, os._exit, (0,))
+    killer.daemon = True
+    killer.start()
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.alarm(alarm_after)
 
 
 def router(
@@ -38,10 +53,8 @@ def router(
         stop.set()
         # Closing the session can stall when every peer goes at once (a launcher SIGKILLed:
         # its children all stop together); a router has nothing to save, so it does not wait
-        # past CLOSE_GRACE for that (once in a loaded suite it outlived the 20 s of its test).
-        killer = threading.Timer(CLOSE_GRACE, os._exit, (0,))
-        killer.daemon = True
-        killer.start()
+        # long for that.
+        arm_exit()
 
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, on_signal)
