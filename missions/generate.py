@@ -102,9 +102,17 @@ class _Gen:
                     duration=float(self.rng.randint(2, 10)))
 
 
+def arena_for(robots: int) -> tuple[float, float]:
+    """The default arena for `robots`: 20 x 20 m up to 30 robots, then the same floor per robot
+    (13 m² each; 100 robots in 20 x 20 m are a jam, and 1000 do not fit at all)."""
+    side = round(20.0 * max(1.0, (robots / 30.0) ** 0.5), 1)
+    return (side, side)
+
+
 def random_mission(n_tasks: int, n_robots: int, *, seed: int, kinds: Sequence[str] = KINDS,
-                   arena: tuple[float, float] = (20.0, 20.0), max_reqno: int = 3) -> Mission:
-    """A valid random mission: `n_tasks` tasks of `kinds` over a random DAG, `n_robots` robots.
+                   arena: tuple[float, float] | None = None, max_reqno: int = 3) -> Mission:
+    """A valid random mission: `n_tasks` tasks of `kinds` over a random DAG, `n_robots` robots,
+    in `arena` (width, height; default `arena_for(n_robots)`).
 
     Kinds the fleet cannot do (e.g. inspect without a scout when n_robots < 3) are left out;
     raises ValueError when none remains or an argument is out of range.
@@ -120,7 +128,7 @@ def random_mission(n_tasks: int, n_robots: int, *, seed: int, kinds: Sequence[st
     usable = [k for k in kinds if NEEDS[k] in present and (k != "board" or "grip" in present)]
     if not usable:
         raise ValueError(f"no task kind of {list(kinds)} is possible with {n_robots} robots")
-    w, h = arena
+    w, h = arena or arena_for(n_robots)
     zones = (Zone("depot", Rect(w / 2 - 1, h / 2 - 1, w / 2 + 1, h / 2 + 1)),
              Zone("west", Rect(0.0, h / 2 - 1, 1.5, h / 2 + 1)),
              Zone("east", Rect(w - 1.5, h / 2 - 1, w, h / 2 + 1)))

@@ -1,7 +1,7 @@
 """`muster bench scale`: real `muster up` runs of generated missions sized to the fleet.
 
 For each fleet size N: `random_mission(2N, N, seed)` (precedence and coalitions; the arena
-grows past 30 robots to keep each robot's floor, `arena_for`), one robot
+grows past 30 robots to keep each robot's floor, `missions.generate.arena_for`), one robot
 killed per 10 (at least one) at seeded sim times within the first half of the run, the same
 mission and kills in `muster sim` for the reference makespan, then `muster up` at --speed with
 its own router, monitor, world and N agent processes. From what the run leaves (summary.json,
@@ -47,13 +47,6 @@ TELEMETRY = ("status", "world_state", "body")
 ALLOCATION = ("intent", "auction", "bid", "no_bid", "award", "join", "leave")
 
 
-def arena_for(robots: int) -> tuple[float, float]:
-    """The arena of a generated mission for `robots`: random_mission's 20 x 20 m up to 30
-    robots, then the same floor per robot (13 m² each; 100 robots in 20 x 20 m are a jam)."""
-    side = 20.0 * max(1.0, (robots / 30.0) ** 0.5)
-    return (round(side, 1), round(side, 1))
-
-
 def kills_for(mission: Mission, seed: int, horizon: float) -> list[tuple[str, float]]:
     """One kill per 10 robots (at least one): seeded robots, chosen so that the survivors can
     still fill every task's roles (a benchmark of recovery, not of infeasible missions), at
@@ -83,7 +76,7 @@ def suitable_mean(mission: Mission) -> float:
 def measure(robots: int, seed: int, speed: float, timeout: float | None, work: Path,
             say=print) -> dict:
     """One fleet size, end to end; returns its row."""
-    mission = random_mission(2 * robots, robots, seed=seed, arena=arena_for(robots))
+    mission = random_mission(2 * robots, robots, seed=seed)
     path = work / f"{mission.id}.toml"
     path.write_text(dumps_mission(mission), encoding="utf-8")
     free = simulate(mission, SimOptions(seed=seed))

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 import pytest
 
-from missions.generate import ALL_KINDS, random_mission, warehouse_like
+from missions.fleet import CLEARANCE
+from missions.generate import ALL_KINDS, arena_for, random_mission, warehouse_like
 from missions.summary import summarize
 from missions.validate import validate_mission
 
@@ -30,6 +32,18 @@ def test_hundred_tasks_mix_types_and_coalitions() -> None:
 def test_fifty_robots() -> None:
     m = random_mission(20, 50, seed=5)
     assert len(m.robots) == 50 and len({r.pose for r in m.robots}) == 50
+
+
+def test_the_arena_grows_with_the_fleet_and_every_robot_starts_clear() -> None:
+    """A thousand robots among two thousand objects: they no longer fit 20 x 20 m (the
+    generator ground for minutes placing them there, then stacked them on the objects)."""
+    assert arena_for(30) == (20.0, 20.0) and arena_for(120) == (40.0, 40.0)
+    m = random_mission(3000, 1000, seed=3)
+    assert (m.arena.width, m.arena.height) == arena_for(1000)
+    objects = [b.pos for b in m.boxes] + [i.pos for i in m.items]
+    for r in m.robots:
+        assert all(math.dist(r.pose[:2], o) >= CLEARANCE for o in objects), r.id
+    assert len({r.pose for r in m.robots}) == 1000
 
 
 def test_kinds_limited_to_what_fleet_can_do() -> None:
