@@ -1,13 +1,22 @@
-"""`muster bench core`: how fast the decision core decides, on a generated mission.
+"""`muster bench core`: how the decision cores scale, on generated missions of growing size.
 
-Runs one `muster sim` of a random mission (default 100 tasks) and times the decision cores
-alone: decisions per second (a decision = one pass of Algorithm 3 after a batch of events) and
-events per second, over the wall time spent inside `DecisionCore.handle`.
+Per fleet size N: `muster sim` of `random_mission(K x N, N, seed)` (K = --tasks-per-robot),
+each size in a child process of its own, so that its peak memory is its own and a size that
+runs past --time-limit can be stopped (its row says so). Per size: wall time (mission and cores
+set up, then the run), the sim time reached, events fed to the cores and decisions taken, both
+per second of core time, the share of the run's wall time spent inside the decision cores,
+inside the simulated world, and in the rest (the in-memory bus and the engine's loop), and the
+peak resident memory of the process.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import resource
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Optional
@@ -22,49 +31,152 @@ from .errors import UsageError, user_errors
 from .inputs import check_strategy
 from .sim.engine import SimOptions, Simulation
 
+DEFAULT_LIMIT = 600.0  # wall s per size
+
 
 def measure(tasks: int, robots: int, seed: int, strategy: str) -> dict:
+    """One size, in this process: generate, set up the cores, run to the end."""
+    t0 = time.perf_counter()
     mission = random_mission(tasks, robots, seed=seed)
     sim = Simulation(mission, SimOptions(strategy=strategy, seed=seed, max_time=1e5))
-    t0 = time.perf_counter()
+    t1 = time.perf_counter()
     r = sim.run()
-    wall = time.perf_counter() - t0
-    core = sim.core_seconds
-    return {"tasks": tasks, "robots": robots, "seed": seed, "strategy": strategy,
-            "achieved": r.achieved, "makespan": round(r.makespan, 3),
-            "decisions": r.decisions, "core_events": sim.core_events,
-            "core_seconds": round(core, 4), "wall_seconds": round(wall, 4),
-            "decisions_per_second": round(r.decisions / core, 1) if core else None,
+    run = time.perf_counter() - t1
+    core, world = sim.core_seconds, sim.world_seconds
+    return {"robots": robots, "tasks": tasks, "seed": seed, "strategy": strategy,
+            "finished": True, "achieved": r.achieved,
+            "makespan": round(r.makespan, 3) if r.achieved else None,
+            "sim_time": round(sim.net.now, 3),
+            "wall_seconds": round(run + t1 - t0, 3), "setup_seconds": round(t1 - t0, 3),
+            "run_seconds": round(run, 3), "events": sim.core_events, "decisions": r.decisions,
             "events_per_second": round(sim.core_events / core, 1) if core else None,
-            "messages_total": r.messages_total}
+            "decisions_per_second": round(r.decisions / core, 1) if core else None,
+            "core_share": round(core / run, 3) if run else None,
+            "world_share": round(world / run, 3) if run else None,
+            "bus_share": round(max(0.0, run - core - world) / run, 3) if run else None,
+            "peak_memory_mb": round(_peak_rss_mb(), 1), "messages_total": r.messages_total}
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # (KiB on Linux)
+
+
+def measure_apart(tasks: int, robots: int, seed: int, strategy: str, limit: float) -> dict:
+    """`measure` in a child process, stopped (with its process group) after `limit` wall s."""
+    cmd = [sys.executable, "-m", "muster.bench_core", str(tasks), str(robots), str(seed),
+           strategy]
+    child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
+    started = time.perf_counter()
+    try:
+        out, err = child.communicate(timeout=limit)
+    except subprocess.TimeoutExpired:
+        _stop(child)
+        return {"robots": robots, "tasks": tasks, "seed": seed, "strategy": strategy,
+                "finished": False, "achieved": False, "makespan": None,
+                "wall_seconds": round(time.perf_counter() - started, 3)}
+    except BaseException:  # Ctrl-C: the child goes too
+        _stop(child)
+        raise
+    if child.returncode != 0:
+        raise UsageError(f"the {robots}-robot size failed (exit {child.returncode}): "
+                         f"{err.strip().splitlines()[-1] if err.strip() else 'no output'}")
+    return json.loads(out)
+
+
+def _stop(child: subprocess.Popen) -> None:
+    try:
+        os.killpg(child.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    child.communicate()
+
+
+def parse_sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"--robots {text!r}: expected sizes like 100,300,1000") from None
+    if not sizes or any(n < 1 for n in sizes):
+        raise UsageError(f"--robots {text!r}: every size must be at least 1")
+    return sizes
+
+
+def _table(rows: list[dict]) -> Table:
+    t = Table(title="muster bench core: muster sim of random_mission(K x N, N)")
+    t.add_column("measure")
+    for r in rows:
+        t.add_column(f"{r['robots']} robots", justify="right")
+
+    def cell(r: dict, key: str, fmt: str = "{}") -> str:
+        v = r.get(key)
+        if not r["finished"] and key != "wall_seconds":
+            return "stopped" if key == "achieved" else "-"
+        return "-" if v is None else fmt.format(v)
+
+    lines = [("tasks", "tasks", "{}"), ("achieved", "achieved", "{}"),
+             ("makespan (sim s)", "makespan", "{:.1f}"), ("wall s", "wall_seconds", "{:.1f}"),
+             ("  set-up s", "setup_seconds", "{:.1f}"), ("  run s", "run_seconds", "{:.1f}"),
+             ("events", "events", "{}"), ("decisions", "decisions", "{}"),
+             ("events / core s", "events_per_second", "{:.0f}"),
+             ("decisions / core s", "decisions_per_second", "{:.0f}"),
+             ("share in cores", "core_share", "{:.0%}"),
+             ("share in world", "world_share", "{:.0%}"),
+             ("share in bus + loop", "bus_share", "{:.0%}"),
+             ("peak memory MB", "peak_memory_mb", "{:.0f}"),
+             ("messages", "messages_total", "{}")]
+    for name, key, fmt in lines:
+        t.add_row(name, *(cell(r, key, fmt) for r in rows))
+    return t
 
 
 def register(bench_app: typer.Typer) -> None:
     @bench_app.command("core")
     def core(
-        tasks: int = typer.Option(100, "--tasks", help="Tasks in the generated mission."),
-        robots: int = typer.Option(20, "--robots", help="Robots in the generated mission."),
-        seed: int = typer.Option(0, "--seed"),
+        robots: str = typer.Option("100,300,1000", "--robots",
+                                   help="Fleet sizes, comma-separated."),
+        tasks_per_robot: int = typer.Option(3, "--tasks-per-robot",
+                                            help="Tasks per robot in each mission."),
+        tasks: Optional[int] = typer.Option(
+            None, "--tasks", help="Tasks in every mission (instead of --tasks-per-robot)."),
+        seed: int = typer.Option(3, "--seed"),
         strategy: str = typer.Option("dptss", "--strategy", "-s"),
-        json_file: Optional[str] = typer.Option(None, "--json", help="Write the result JSON."),
+        limit: float = typer.Option(DEFAULT_LIMIT, "--time-limit",
+                                    help="Wall seconds per size; a size still running is "
+                                         "stopped and reported as such."),
+        json_file: Optional[str] = typer.Option(None, "--json", help="Write the results JSON."),
     ) -> None:
-        """Decisions per second of the decision core on a generated mission.
+        """How the decision cores scale: `muster sim` of generated missions at growing fleet
+        sizes, each in a process of its own (wall time, events and decisions per second,
+        where the time goes, peak memory).
 
-        Example: muster bench core --tasks 100 --robots 20 --json core.json
+        Example: muster bench core --robots 100,300 --tasks-per-robot 3 --json core.json
         """
         with user_errors():
-            if tasks < 1 or robots < 1:
-                raise UsageError("--tasks and --robots: expected positive numbers")
+            sizes = parse_sizes(robots)
+            if tasks_per_robot < 1 or (tasks is not None and tasks < 1):
+                raise UsageError("--tasks-per-robot and --tasks: expected positive numbers")
+            if not limit > 0:
+                raise UsageError(f"--time-limit must be > 0, got {limit}")
             check_strategy(strategy)
-            res = measure(tasks, robots, seed, strategy)
-        t = Table(title=f"muster bench core: {tasks} tasks, {robots} robots ({strategy})")
-        t.add_column("measure")
-        t.add_column("value", justify="right")
-        for k in ("achieved", "makespan", "decisions", "core_events", "core_seconds",
-                  "decisions_per_second", "events_per_second", "messages_total",
-                  "wall_seconds"):
-            t.add_row(k, str(res[k]))
-        Console().print(t)
+            rows = []
+            for n in sizes:
+                k = tasks if tasks is not None else tasks_per_robot * n
+                print(f"[core] {n} robots, {k} tasks: running (at most {limit:.0f} s)",
+                      flush=True)
+                rows.append(measure_apart(k, n, seed, strategy, limit))
+                r = rows[-1]
+                print(f"[core] {n} robots: " + (
+                    f"{'achieved' if r['achieved'] else 'not achieved'} in "
+                    f"{r['wall_seconds']:.1f} s" if r["finished"]
+                    else f"stopped at the time limit ({r['wall_seconds']:.0f} s)"), flush=True)
+        Console().print(_table(rows))
         if json_file:
             Path(json_file).parent.mkdir(parents=True, exist_ok=True)
-            Path(json_file).write_text(json.dumps(res, indent=2), encoding="utf-8")
+            Path(json_file).write_text(json.dumps({"results": rows}, indent=2) + "\n",
+                                       encoding="utf-8")
+
+
+if __name__ == "__main__":  # the child of measure_apart: one size, its row on stdout
+    n_tasks, n_robots, the_seed, the_strategy = sys.argv[1:5]
+    print(json.dumps(measure(int(n_tasks), int(n_robots), int(the_seed), the_strategy)))

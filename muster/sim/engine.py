@@ -117,6 +117,7 @@ class Simulation:
         self._pending: dict[str, list] = {}
         self._seen = SeenFilter()
         self.core_seconds = 0.0  # wall time spent inside the decision cores
+        self.world_seconds = 0.0  # ... and inside the simulated world (bench core)
         self._dead_decisions = 0
         self.core_events = 0
         self._last_cmd: dict[str, tuple[float, int]] = {}
@@ -193,7 +194,9 @@ class Simulation:
         order = (env.sim_time, env.seq)
         if isinstance(env.body, Command) and order > self._last_cmd.get(env.sender, (-1.0, -1)):
             self._last_cmd[env.sender] = order
+            t0 = time.perf_counter()
             self.world.apply(env.body)
+            self.world_seconds += time.perf_counter() - t0
 
     def _on_observed(self, key: str, env: Envelope) -> None:
         if self._seen.fresh(env):  # the network may duplicate: log each message once
@@ -270,7 +273,9 @@ class Simulation:
 
     def _step(self, t: float) -> None:
         self.net.deliver_due(t)
+        t0 = time.perf_counter()
         self.world.advance(t)
+        self.world_seconds += time.perf_counter() - t0
         self._fire_kills(t)
         self._fire_timers(t)
         self._pump()
@@ -307,7 +312,10 @@ class Simulation:
                 break
 
     def _publish_world(self) -> int:
+        t0 = time.perf_counter()
         events, updates = self.world.drain()
+        objects = tuple(self.world.drain_objects())
+        self.world_seconds += time.perf_counter() - t0
         now = self.net.now
         for ev in events:
             if ev.state == "achieved" and ev.task not in self._achieved_at:
@@ -316,7 +324,6 @@ class Simulation:
         for robot, up in updates:
             if robot in self.cores:
                 self._queue(robot, up)
-        objects = tuple(self.world.drain_objects())
         if objects:  # as the world's state telemetry would show them
             for robot in self.cores:
                 self._queue(robot, WorldObjects(now, objects))

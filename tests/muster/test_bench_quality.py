@@ -100,13 +100,28 @@ def test_quality_refuses_a_table_that_names_no_instance(suite, tmp_path):
     assert code == 2 and "no row matches" in text and "Traceback" not in text
 
 
-def test_core_bench_counts_decisions(tmp_path):
+def test_core_bench_measures_each_size_in_a_process_of_its_own(tmp_path):
     out = tmp_path / "core.json"
-    code, text = bench("core", "--tasks", "12", "--robots", "4", "--json", str(out))
+    code, text = bench("core", "--robots", "3,4", "--tasks-per-robot", "3", "--json", str(out))
     assert code == 0, text
-    res = json.loads(out.read_text())
-    assert res["achieved"] and res["decisions"] > 0 and res["decisions_per_second"] > 0
-    assert "decisions_per_second" in text
+    rows = json.loads(out.read_text())["results"]
+    assert [(r["robots"], r["tasks"]) for r in rows] == [(3, 9), (4, 12)]
+    for r in rows:
+        assert r["finished"] and r["achieved"] and r["decisions"] > 0
+        assert r["decisions_per_second"] > 0 and r["events"] >= r["decisions"]
+        shares = r["core_share"] + r["world_share"] + r["bus_share"]
+        assert r["core_share"] > 0 and r["world_share"] > 0 and abs(shares - 1.0) < 0.01
+        assert r["peak_memory_mb"] > 30  # a Python process with numpy and the cores loaded
+    assert "decisions / core s" in text and "4 robots" in text
+
+
+def test_core_bench_stops_a_size_at_its_time_limit(tmp_path):
+    out = tmp_path / "core.json"
+    code, text = bench("core", "--robots", "60", "--time-limit", "1", "--json", str(out))
+    assert code == 0, text
+    [row] = json.loads(out.read_text())["results"]
+    assert not row["finished"] and row["wall_seconds"] < 30
+    assert "stopped at the time limit" in text and "Traceback" not in text
 
 
 def test_core_bench_refuses_an_unknown_strategy():
