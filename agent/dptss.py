@@ -82,7 +82,11 @@ class Dptss(Strategy):
         dev = None if self.plan is None else self._deviation(now)
         if self.plan is None or dev is not None:
             first = self.plan is None
-            passes = self.view.config.initial_passes if first else self.view.config.repair_passes
+            cfg = self.view.config
+            if b.mission.zero_travel:
+                passes = cfg.initial_passes if first else cfg.repair_passes
+            else:
+                passes = cfg.travel_initial_passes if first else cfg.travel_repair_passes
             t0 = max(b.world_time, dev if dev is not None else now)
             t0 = min(t0, now)
             self.plan = make_plan(b, self.view.classifier, t0, passes)

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from agent.beliefs import Beliefs
 from agent.classify import Classifier
 from agent.lookahead import make_plan
+from agent.strategy import CoreConfig
 from agent.sgs import Job, Problem, critical_path_bound, improve, justify, makespan, serial_sgs
 from agent.sgs import activity_list, latest_finish
 from missions.loader import load_mission
@@ -223,3 +224,22 @@ def test_the_fast_robots_mode_look_ahead_plans_exactly_as_the_plain_one(seed, ta
     got = _robot_plan(core.b, core.cls, 3.0, 8, seed)
     want = _reference_plan(core.b, core.cls, 3.0, 8, seed)
     assert {t: (pt.start, pt.finish, pt.members) for t, pt in got.tasks.items()} == want
+
+
+def test_plans_with_travel_take_their_own_number_of_passes(monkeypatch):
+    """Pool plans (zero travel) improve over many passes; list schedules with travel take few
+    (each covers the whole mission and more did not shorten the sim's makespans)."""
+    import agent.dptss as dptss
+
+    asked: list[int] = []
+
+    def spy(b, cls, t0, passes):
+        asked.append(passes)
+        return make_plan(b, cls, t0, passes)
+
+    monkeypatch.setattr(dptss, "make_plan", spy)
+    config = CoreConfig(status_period=0.0, status_on_change=False, initial_passes=9,
+                        travel_initial_passes=3)
+    started_core(load_mission(REPO / "missions" / "warehouse.toml"), "r1", config=config)
+    started_core(to_mission(parse_sm(f"{J30}/j301_1.sm")), "r1", config=config)
+    assert asked == [3, 9]
