@@ -126,26 +126,31 @@ def _fixed(b: Beliefs, task_id: str, now: float) -> FixedTask:
     return FixedTask(task_id, estimated_end(b, task_id, members, now), members)
 
 
-def plan_inputs(b: Beliefs, cls: Classifier, t0: float) -> tuple:
-    """The shared beliefs a plan depends on (memo key and seed source)."""
+def plan_inputs(b: Beliefs, cls: Classifier, t0: float,
+                fixed: list[FixedTask] | None = None) -> tuple:
+    """The shared beliefs a plan depends on (memo key and seed source); `fixed` is
+    `fixed_tasks(b, t0)` when the caller has it already."""
     achieved = tuple(sorted(t for t, s in b.tasks.items() if s.achieved))
-    fixed = tuple(sorted((f.task, round(f.end, 6), f.members) for f in fixed_tasks(b, t0)))
+    if fixed is None:
+        fixed = fixed_tasks(b, t0)
+    fixed = tuple(sorted((f.task, round(f.end, 6), f.members) for f in fixed))
     free = tuple(sorted(t for t in cls.eligible_for_plan()))
     alive = tuple(sorted(b.alive))
     return (b.mission.id, round(t0, 6), achieved, fixed, free, alive)
 
 
 def make_plan(b: Beliefs, cls: Classifier, t0: float, passes: int) -> Plan:
-    key = plan_inputs(b, cls, t0) + (passes,)
+    fixed = fixed_tasks(b, t0)
+    key = plan_inputs(b, cls, t0, fixed) + (passes,)
     hit = _memo.get(key)
     if hit is not None:
         _memo.move_to_end(key)
         return hit
     seed = int.from_bytes(hashlib.blake2b(repr(key).encode(), digest_size=8).digest(), "big")
     if b.mission.zero_travel:
-        plan = _pool_plan(b, cls, t0, passes, seed)
+        plan = _pool_plan(b, cls, t0, passes, seed, fixed)
     else:
-        plan = _robot_plan(b, cls, t0, passes, seed)
+        plan = _robot_plan(b, cls, t0, passes, seed, fixed)
     _memo[key] = plan
     if len(_memo) > MEMO_SIZE:
         _memo.popitem(last=False)
@@ -177,14 +182,14 @@ def _pool_demand(m: Mission, task: Task, caps: dict[str, int]) -> list[tuple[str
     return sorted(need.items())
 
 
-def _pool_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int) -> Plan:
+def _pool_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int,
+               fixed: list[FixedTask]) -> Plan:
     m = b.mission
     types = sorted(m.robot_types)
     pool_of = {t: i for i, t in enumerate(types)}
     caps_by_type = {t: 0 for t in types}
     for r in b.alive:
         caps_by_type[m.robot_by_id[r].type] += 1
-    fixed = fixed_tasks(b, t0)
     fixed_end = {f.task: f.end for f in fixed}
     res = []
     for f in fixed:  # a started task holds what its roles need (not which robots)
@@ -227,12 +232,13 @@ class _Slot:
     pos: Point
 
 
-def _robot_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int) -> Plan:
+def _robot_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int,
+                fixed: list[FixedTask]) -> Plan:
     m = b.mission
     ids = sorted(cls.eligible_for_plan())
     tasks = {t: b.tasks[t].task for t in ids}
-    base = _base_slots(b, t0)
-    fixed_end = {f.task: f.end for f in fixed_tasks(b, t0)}
+    base = _base_slots(b, t0, fixed)
+    fixed_end = {f.task: f.end for f in fixed}
     prio = _latest_finish(m, tasks, fixed_end, t0)
     rng = random.Random(seed)
     graph = _Graph(tasks)
@@ -252,10 +258,10 @@ def _robot_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int) 
     return Plan(t0, "robots", planned, best[0], order, frozenset(b.alive))
 
 
-def _base_slots(b: Beliefs, t0: float) -> dict[str, _Slot]:
+def _base_slots(b: Beliefs, t0: float, fixed: list[FixedTask]) -> dict[str, _Slot]:
     m = b.mission
     slots = {r: _Slot(r, t0, b.peers[r].pos) for r in b.alive}
-    for f in fixed_tasks(b, t0):
+    for f in fixed:
         end_pos = m.task_end(b.tasks[f.task].task)
         for r in f.members:
             if r in slots:

@@ -191,11 +191,20 @@ class Mission:
     def robot_type(self, robot_id: str) -> RobotType:
         return self.robot_types[self.robot_by_id[robot_id].type]
 
+    @cached_property
+    def _box_by_id(self) -> dict[str, Box]:
+        return {b.id: b for b in self.boxes}
+
+    @cached_property
+    def _item_by_id(self) -> dict[str, Item]:
+        return {i.id: i for i in self.items}
+
     def box(self, box_id: str) -> Box:
-        return next(b for b in self.boxes if b.id == box_id)
+        """Raises KeyError for an unknown id (validation refuses missions that name one)."""
+        return self._box_by_id[box_id]
 
     def item(self, item_id: str) -> Item:
-        return next(i for i in self.items if i.id == item_id)
+        return self._item_by_id[item_id]
 
     def task_start(self, task: Task) -> Point:
         """Where a robot must be to begin `task` (Table I: 'time to reach the location')."""

@@ -169,7 +169,7 @@ def _reference_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: i
                          and (pending.__setitem__(s, pending[s] - st_.deps.count(pick))
                               or pending[s] == 0)]
             eligible.sort()
-        slots = {r: (s.free_at, s.pos) for r, s in _base_slots(b, t0).items()}
+        slots = {r: (s.free_at, s.pos) for r, s in _base_slots(b, t0, fixed_tasks(b, t0)).items()}
         finish, planned = {}, {}
         for tid in order:
             task = tasks[tid]
@@ -212,7 +212,7 @@ def _reference_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: i
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 10_000), tasks=st.integers(4, 30), robots=st.integers(2, 12))
 def test_the_fast_robots_mode_look_ahead_plans_exactly_as_the_plain_one(seed, tasks, robots):
-    from agent.lookahead import _robot_plan
+    from agent.lookahead import _robot_plan, fixed_tasks
     from missions.generate import random_mission
 
     m = random_mission(tasks, robots, seed=seed)
@@ -221,7 +221,7 @@ def test_the_fast_robots_mode_look_ahead_plans_exactly_as_the_plain_one(seed, ta
     for r in rng.sample([r.id for r in m.robots], k=min(2, len(m.robots))):
         for t in rng.sample([t.id for t in m.tasks], k=2):
             core.b.tasks[t].penalized.add(r)  # (who failed which task matters too)
-    got = _robot_plan(core.b, core.cls, 3.0, 8, seed)
+    got = _robot_plan(core.b, core.cls, 3.0, 8, seed, fixed_tasks(core.b, 3.0))
     want = _reference_plan(core.b, core.cls, 3.0, 8, seed)
     assert {t: (pt.start, pt.finish, pt.members) for t, pt in got.tasks.items()} == want
 
