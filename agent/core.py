@@ -1155,6 +1155,7 @@ class DecisionCore:
                 continue
             if tb.start >= 0 and ts.started_at < 0:
                 ts.started_at = tb.start
+                self.b.version += 1  # (a world fact: plans and their deviations read it)
             members = {m.robot: m.role for m in tb.coalition if m.robot != self.me}
             if not (tb.auction_id and members and snap.role == "agent"):
                 continue

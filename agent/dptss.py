@@ -14,6 +14,7 @@ order by robot id, and the lowest-id member of a task's coalition-to-be leads it
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .beliefs import OpenAuction
@@ -24,6 +25,7 @@ from .lookahead import Plan, fixed_tasks, make_plan
 from .strategy import BidDecision, Selection, Strategy
 
 DUE_EPS = 1e-6
+_NOW = object()  # a deviation "now": whenever it is noticed
 
 # Matching tasks due now to free robots is a pure function of (plan, time, free robots, owned
 # tasks): robots with the same beliefs share the result.
@@ -66,6 +68,9 @@ class Dptss(Strategy):
         self._due_at: dict[str, float] = {}
         self._assign: Assignment | None = None
         self._plan_penalties = 0  # beliefs.penalties when the plan was made
+        self._plan_serial = 0  # bumped with every plan taken (the deviation watch follows it)
+        self._watch_key: tuple | None = None
+        self._watch: tuple[float, list[tuple[float, float]], object] = (math.inf, [], None)
 
     # ------------------------------------------------------------------ the rough schedule
     def current_plan(self, now: float) -> Plan:
@@ -92,45 +97,71 @@ class Dptss(Strategy):
             self.plan = make_plan(b, self.view.classifier, t0, passes)
             self._plan_penalties = b.penalties
             self.plan_fixed = {f.task: f.end for f in fixed_tasks(b, t0)}
+            self._plan_serial += 1
             self.replans += 0 if first else 1
         self._holds_key = key
         return self.plan
 
     def _deviation(self, now: float) -> float | None:
-        """When reality departed from the plan by more than the tolerance, or None."""
+        """When reality departed from the plan by more than the tolerance, or None.
+
+        The checks run in a fixed order and the first that fails answers. Those that read only
+        beliefs are worked out once per plan and belief version (`_deviation_watch`); those
+        that read the clock ("not started by its planned start plus the tolerance") are kept as
+        thresholds, so a robot hearing call after call at new instants, with nothing else
+        changed, answers from them without going over the mission again."""
+        key = (self._plan_serial, self.view.beliefs.version, self._plan_penalties)
+        if self._watch_key != key:
+            self._watch, self._watch_key = self._deviation_watch(), key
+        first_due, timed, fact = self._watch
+        if now <= first_due:  # no clock check fails yet: the first belief check answers
+            return now if fact is _NOW else fact
+        for threshold, value in timed:
+            if now > threshold:
+                return value
+        return now if fact is _NOW else fact
+
+    def _deviation_watch(self) -> tuple[float, list[tuple[float, float]], object]:
+        """The checks of `_deviation` in order, up to the first that fails on beliefs alone:
+        (earliest clock threshold, [(threshold, deviation time)], that first failure: a time,
+        _NOW for "now", or None)."""
         b, p = self.view.beliefs, self.plan
         assert p is not None
         # With travel, the plan's times are estimates of driving too: allow them more slack.
         tol = self.view.config.plan_tolerance if p.mode == "pool" else \
             self.view.config.travel_tolerance
+        timed: list[tuple[float, float]] = []
+
+        def watch(fact: object) -> tuple[float, list[tuple[float, float]], object]:
+            return min((t for t, _ in timed), default=math.inf), timed, fact
+
         if p.alive != frozenset(b.alive) or self._plan_penalties != b.penalties:
-            return now  # (a robot failed a task: the plan may count on it for that task)
+            return watch(_NOW)  # (a robot failed a task: the plan may count on it for that task)
         for tid, end in self.plan_fixed.items():
             ts = b.tasks[tid]
             if ts.achieved:
                 if abs(ts.achieved_at - end) > tol:
-                    return ts.achieved_at
+                    return watch(ts.achieved_at)
             elif ts.started_at < 0:  # its coalition gave it up
-                return now
-            elif now > end + tol:
-                return end + tol
+                return watch(_NOW)
+            else:
+                timed.append((end + tol, end + tol))
         for tid, pt in p.tasks.items():
             ts = b.tasks[tid]
             if ts.achieved:
                 if abs(ts.achieved_at - pt.finish) > tol:
-                    return ts.achieved_at
+                    return watch(ts.achieved_at)
             elif ts.started_at >= 0:
                 if abs(ts.started_at - pt.start) > tol:
-                    return ts.started_at
-                if now > pt.finish + tol:
-                    return pt.finish + tol
-            elif now > pt.start + tol:
-                return pt.start + tol
+                    return watch(ts.started_at)
+                timed.append((pt.finish + tol, pt.finish + tol))
+            else:
+                timed.append((pt.start + tol, pt.start + tol))
         for tid, ts in b.tasks.items():  # a start the plan did not foresee
             if ts.started_at >= 0 and not ts.achieved and tid not in p.tasks \
                     and tid not in self.plan_fixed:
-                return ts.started_at
-        return None
+                return watch(ts.started_at)
+        return watch(None)
 
     def rough_schedule(self, now: float) -> list[str]:
         """Algorithm 1: this robot's eligible tasks in the look-ahead's topological order
@@ -143,7 +174,11 @@ class Dptss(Strategy):
         """The tasks due now matched to the free robots, in schedule order (deterministic)."""
         plan = self.current_plan(now)
         b = self.view.beliefs
-        key = (id(plan), round(now, 9), b.version, b.alive_version)
+        # Only pool plans match by the clock (the tasks due by now); a robots-mode matching is
+        # the same at every instant until the plan or the beliefs change, and busy robots ask
+        # for it with every call for bids they hear.
+        when = round(now, 9) if plan.mode == "pool" else None
+        key = (self._plan_serial, when, b.version, b.alive_version)
         if key != self._assign_key or self._assign is None:
             free = b.free_robots()
             live = b.live_tasks()
