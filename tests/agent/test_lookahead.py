@@ -243,3 +243,62 @@ def test_plans_with_travel_take_their_own_number_of_passes(monkeypatch):
     started_core(load_mission(REPO / "missions" / "warehouse.toml"), "r1", config=config)
     started_core(to_mission(parse_sm(f"{J30}/j301_1.sm")), "r1", config=config)
     assert asked == [3, 9]
+
+
+def _reference_deviation(st, now: float):
+    """`Dptss._deviation` as first written: one pass over the plan at every call."""
+    b, p = st.view.beliefs, st.plan
+    tol = st.view.config.plan_tolerance if p.mode == "pool" else st.view.config.travel_tolerance
+    if p.alive != frozenset(b.alive) or st._plan_penalties != b.penalties:
+        return now
+    for tid, end in st.plan_fixed.items():
+        ts = b.tasks[tid]
+        if ts.achieved:
+            if abs(ts.achieved_at - end) > tol:
+                return ts.achieved_at
+        elif ts.started_at < 0:
+            return now
+        elif now > end + tol:
+            return end + tol
+    for tid, pt in p.tasks.items():
+        ts = b.tasks[tid]
+        if ts.achieved:
+            if abs(ts.achieved_at - pt.finish) > tol:
+                return ts.achieved_at
+        elif ts.started_at >= 0:
+            if abs(ts.started_at - pt.start) > tol:
+                return ts.started_at
+            if now > pt.finish + tol:
+                return pt.finish + tol
+        elif now > pt.start + tol:
+            return pt.start + tol
+    for tid, ts in b.tasks.items():
+        if ts.started_at >= 0 and not ts.achieved and tid not in p.tasks \
+                and tid not in st.plan_fixed:
+            return ts.started_at
+    return None
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), tasks=st.integers(3, 20), robots=st.integers(2, 8))
+def test_the_deviation_watch_answers_as_the_plain_check_at_every_instant(seed, tasks, robots):
+    from missions.generate import random_mission
+
+    m = random_mission(tasks, robots, seed=seed)
+    core, _ = started_core(m, m.robots[0].id)
+    strat, b = core.strategy, core.b
+    plan = strat.current_plan(0.0)
+    rng = random.Random(seed)
+    horizon = plan.makespan + 10.0
+    for _ in range(4):  # beliefs move on between rounds of questions at growing instants
+        ts = b.tasks[rng.choice(sorted(plan.tasks) or [t.id for t in m.tasks])]
+        what = rng.random()
+        if what < 0.4 and not ts.achieved:
+            ts.started_at = rng.uniform(0.0, horizon)
+        elif what < 0.7:
+            ts.achieved, ts.achieved_at = True, rng.uniform(0.0, horizon)
+        elif what < 0.8 and len(b.alive) > 1:
+            b.alive.discard(sorted(b.alive - {core.me})[0])
+        b.version += 1
+        for now in sorted(rng.uniform(0.0, horizon) for _ in range(6)):
+            assert strat._deviation(now) == _reference_deviation(strat, now)
