@@ -19,6 +19,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from collections.abc import Callable
 from typing import Optional
 
 import typer
@@ -34,13 +35,29 @@ from .sim.engine import SimOptions, Simulation
 DEFAULT_LIMIT = 600.0  # wall s per size
 
 
-def measure(tasks: int, robots: int, seed: int, strategy: str) -> dict:
-    """One size, in this process: generate, set up the cores, run to the end."""
+PROGRESS_EVERY = 2.0  # wall s between the progress lines a size's child prints
+
+
+def measure(tasks: int, robots: int, seed: int, strategy: str,
+            progress: Callable[[dict], None] | None = None) -> dict:
+    """One size, in this process: generate, set up the cores, run to the end. `progress`
+    receives, every PROGRESS_EVERY wall s, how far the run got (a size stopped at its time
+    limit is reported from the last of them)."""
     t0 = time.perf_counter()
     mission = random_mission(tasks, robots, seed=seed)
     sim = Simulation(mission, SimOptions(strategy=strategy, seed=seed, max_time=1e5))
     t1 = time.perf_counter()
-    r = sim.run()
+    last = [t1]
+
+    def each_step(s: Simulation) -> None:
+        now = time.perf_counter()
+        if progress is not None and now - last[0] >= PROGRESS_EVERY:
+            last[0] = now
+            progress({"sim_time": round(s.net.now, 3), "events": s.core_events,
+                      "setup_seconds": round(t1 - t0, 3),
+                      "peak_memory_mb": round(_peak_rss_mb(), 1)})
+
+    r = sim.run(each_step)
     run = time.perf_counter() - t1
     core, world = sim.core_seconds, sim.world_seconds
     return {"robots": robots, "tasks": tasks, "seed": seed, "strategy": strategy,
@@ -71,25 +88,27 @@ def measure_apart(tasks: int, robots: int, seed: int, strategy: str, limit: floa
     try:
         out, err = child.communicate(timeout=limit)
     except subprocess.TimeoutExpired:
-        _stop(child)
-        return {"robots": robots, "tasks": tasks, "seed": seed, "strategy": strategy,
-                "finished": False, "achieved": False, "makespan": None,
-                "wall_seconds": round(time.perf_counter() - started, 3)}
+        out, err = _stop(child)  # (what it printed before is kept)
+        row = {"robots": robots, "tasks": tasks, "seed": seed, "strategy": strategy,
+               "finished": False, "achieved": False, "makespan": None,
+               "wall_seconds": round(time.perf_counter() - started, 3)}
+        lines = [json.loads(line) for line in (out or "").splitlines() if line.strip()]
+        return {**(lines[-1] if lines else {}), **row}
     except BaseException:  # Ctrl-C: the child goes too
         _stop(child)
         raise
     if child.returncode != 0:
         raise UsageError(f"the {robots}-robot size failed (exit {child.returncode}): "
                          f"{err.strip().splitlines()[-1] if err.strip() else 'no output'}")
-    return json.loads(out)
+    return json.loads(out.strip().splitlines()[-1])
 
 
-def _stop(child: subprocess.Popen) -> None:
+def _stop(child: subprocess.Popen) -> tuple[str, str]:
     try:
         os.killpg(child.pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
-    child.communicate()
+    return child.communicate()
 
 
 def parse_sizes(text: str) -> list[int]:
@@ -110,11 +129,12 @@ def _table(rows: list[dict]) -> Table:
 
     def cell(r: dict, key: str, fmt: str = "{}") -> str:
         v = r.get(key)
-        if not r["finished"] and key != "wall_seconds":
-            return "stopped" if key == "achieved" else "-"
+        if not r["finished"] and key == "achieved":
+            return "stopped"
         return "-" if v is None else fmt.format(v)
 
     lines = [("tasks", "tasks", "{}"), ("achieved", "achieved", "{}"),
+             ("sim time reached (s)", "sim_time", "{:.1f}"),
              ("makespan (sim s)", "makespan", "{:.1f}"), ("wall s", "wall_seconds", "{:.1f}"),
              ("  set-up s", "setup_seconds", "{:.1f}"), ("  run s", "run_seconds", "{:.1f}"),
              ("events", "events", "{}"), ("decisions", "decisions", "{}"),
@@ -179,4 +199,5 @@ def register(bench_app: typer.Typer) -> None:
 
 if __name__ == "__main__":  # the child of measure_apart: one size, its row on stdout
     n_tasks, n_robots, the_seed, the_strategy = sys.argv[1:5]
-    print(json.dumps(measure(int(n_tasks), int(n_robots), int(the_seed), the_strategy)))
+    print(json.dumps(measure(int(n_tasks), int(n_robots), int(the_seed), the_strategy,
+                             progress=lambda p: print(json.dumps(p), flush=True))))

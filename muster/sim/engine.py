@@ -11,7 +11,7 @@ import gc
 import heapq
 import itertools
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -224,11 +224,13 @@ class Simulation:
             subs.pop(k).undeclare()
 
     # ------------------------------------------------------------------ main loop
-    def run(self) -> SimResult:
+    def run(self, each_step: Callable[["Simulation"], None] | None = None) -> SimResult:
+        """Start, step until done, finish; `each_step` (progress reports) runs after every step."""
         with _fewer_collections():
             self.start()
             while self.step():
-                pass
+                if each_step is not None:
+                    each_step(self)
             return self.finish()
 
     def start(self) -> None:
