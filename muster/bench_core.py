@@ -51,7 +51,7 @@ def measure(tasks: int, robots: int, seed: int, strategy: str,
 
     def each_step(s: Simulation) -> None:
         now = time.perf_counter()
-        if progress is not None and now - last[0] >= PROGRESS_EVERY:
+        if progress is not None and (now - last[0] >= PROGRESS_EVERY or last[0] == t1):
             last[0] = now
             progress({"sim_time": round(s.net.now, 3), "events": s.core_events,
                       "setup_seconds": round(t1 - t0, 3),
