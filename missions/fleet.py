@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 from dataclasses import replace
-
-import numpy as np
 
 from .errors import MissionError, Problem
 from .model import Arena, Mission, Point, Rect, Robot
@@ -27,11 +26,10 @@ def spread_poses(arena: Arena, n: int, region: Rect | None = None,
     if r.xmax <= r.xmin or r.ymax <= r.ymin:
         return [(r.xmin, r.ymin, 0.0)] * n
     grid: list[Point] = []
-    near = np.asarray(avoid, dtype=float).reshape(-1, 2)
-    near = near[np.argsort(near[:, 0], kind="stable")]
+    near = _ByX(avoid)
     for cells in range(n, 4 * n + 64):
         grid = _grid(r, cells)
-        free = [p for p, bad in zip(grid, _blocked(grid, arena, near)) if not bad]
+        free = [p for p in grid if not _blocked(p, arena, near)]
         if len(free) >= n:
             return [(x, y, 0.0) for x, y in free[:n]]
     return [(x, y, 0.0) for x, y in grid[:n]]  # crowded arena: accept blocked cells
@@ -46,27 +44,27 @@ def _grid(r: Rect, cells: int) -> list[Point]:
     return [(round(x, 3), round(y, 3)) for x, y in pts]
 
 
-def _blocked(points: Sequence[Point], arena: Arena, avoid: np.ndarray) -> np.ndarray:
-    """Per point: inside an obstacle grown by CLEARANCE, or closer than that to an object.
+def _blocked(p: Point, arena: Arena, avoid: _ByX) -> bool:
+    x, y = p
+    if any(o.xmin - CLEARANCE <= x <= o.xmax + CLEARANCE
+           and o.ymin - CLEARANCE <= y <= o.ymax + CLEARANCE for o in arena.obstacles):
+        return True
+    return avoid.near(x, y)
 
-    `avoid` is sorted by x: each point is measured against the objects within CLEARANCE of it
-    in x only (a thousand robots among two thousand objects, tried on ninety grids)."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    x, y = pts[:, 0], pts[:, 1]
-    bad = np.zeros(len(pts), dtype=bool)
-    for o in arena.obstacles:
-        bad |= ((o.xmin - CLEARANCE <= x) & (x <= o.xmax + CLEARANCE)
-                & (o.ymin - CLEARANCE <= y) & (y <= o.ymax + CLEARANCE))
-    if len(avoid) == 0:
-        return bad
-    lo = np.searchsorted(avoid[:, 0], x - CLEARANCE, side="left")
-    counts = np.searchsorted(avoid[:, 0], x + CLEARANCE, side="right") - lo
-    which = np.repeat(np.arange(len(pts)), counts)  # (point, object) pairs close in x
-    first = np.repeat(lo - (np.cumsum(counts) - counts), counts)
-    obj = np.arange(len(which)) + first
-    near = np.hypot(x[which] - avoid[obj, 0], y[which] - avoid[obj, 1]) < CLEARANCE
-    bad[which[near]] = True
-    return bad
+
+class _ByX:
+    """Points sorted by x: those within CLEARANCE of (x, y) are found among the few within
+    CLEARANCE in x (a thousand robots among two thousand objects, tried on ninety grids).
+    Plain Python: every agent process loads its mission, and numpy would cost each 200 ms."""
+
+    def __init__(self, points: Sequence[Point]):
+        self.pts = sorted(points)
+        self.xs = [q[0] for q in self.pts]
+
+    def near(self, x: float, y: float) -> bool:
+        i = bisect_left(self.xs, x - CLEARANCE)
+        j = bisect_right(self.xs, x + CLEARANCE)
+        return any(math.hypot(x - a[0], y - a[1]) < CLEARANCE for a in self.pts[i:j])
 
 
 def counted_robots(counts: dict[str, int], arena: Arena, region: Rect | None = None,
