@@ -13,6 +13,7 @@ successors, an auction or coalition change dirties its task, a death or birth di
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Iterable
 
 import networkx as nx
@@ -75,6 +76,27 @@ def can_fill_types(mission: Mission, task: Task, per_type: dict[str, int]) -> bo
     return nx.maximum_flow_value(g, "src", "sink") >= need
 
 
+# Whether a team (robots per type) can fill a task's roles, shared by the cores of one process
+# (`muster sim` runs a thousand robots that each ask it of every task): mission identity ->
+# (the mission, kept so that its id is not reused, and (task, team) -> answer). A few missions.
+_FILLABLE: OrderedDict[int, tuple[Mission, dict[tuple, bool]]] = OrderedDict()
+FILLABLE_MISSIONS = 4
+
+
+def _fillable(mission: Mission, task: Task, per_type: dict[str, int],
+              key: tuple[tuple[str, int], ...]) -> bool:
+    entry = _FILLABLE.get(id(mission))
+    if entry is None or entry[0] is not mission:
+        entry = _FILLABLE[id(mission)] = (mission, {})
+        while len(_FILLABLE) > FILLABLE_MISSIONS:
+            _FILLABLE.popitem(last=False)
+    answers = entry[1]
+    got = answers.get((task.id, key))
+    if got is None:
+        got = answers[(task.id, key)] = can_fill_types(mission, task, per_type)
+    return got
+
+
 class Classifier:
     """Keeps the class of every task for robot `beliefs.me`, recomputing only what changed."""
 
@@ -91,6 +113,7 @@ class Classifier:
         self._executable: dict[str, bool] = {}
         self._alive_seen = -1  # beliefs.alive_version the executability was computed for
         self._alive_types: dict[str, int] = {}
+        self._alive_key: tuple[tuple[str, int], ...] = ()
         self._dirty: set[str] = set(beliefs.tasks)
         self._critical_key: tuple | None = None
         self.version = 0  # bumped whenever some task changes class
@@ -118,6 +141,7 @@ class Classifier:
         if self.b.alive_version != self._alive_seen:
             self._alive_seen = self.b.alive_version
             self._alive_types = type_counts(self.b.mission, self.b.alive)
+            self._alive_key = tuple(sorted(self._alive_types.items()))
             self._executable.clear()
             self._dirty.update(self.b.tasks)
 
@@ -125,7 +149,8 @@ class Classifier:
         self._follow_alive()
         if task_id not in self._executable:
             task = self.b.tasks[task_id].task
-            self._executable[task_id] = can_fill_types(self.b.mission, task, self._alive_types)
+            self._executable[task_id] = _fillable(self.b.mission, task, self._alive_types,
+                                                  self._alive_key)
         return self._executable[task_id]
 
     def _classify(self, tid: str) -> str:
