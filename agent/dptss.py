@@ -27,10 +27,6 @@ from .strategy import BidDecision, Selection, Strategy
 DUE_EPS = 1e-6
 _NOW = object()  # a deviation "now": whenever it is noticed
 
-# Matching tasks due now to free robots is a pure function of (plan, time, free robots, owned
-# tasks): robots with the same beliefs share the result.
-_assign_memo: dict[tuple, "Assignment"] = {}
-
 
 @dataclass(frozen=True)
 class Assignment:
@@ -180,17 +176,7 @@ class Dptss(Strategy):
         when = round(now, 9) if plan.mode == "pool" else None
         key = (self._plan_serial, when, b.version, b.alive_version)
         if key != self._assign_key or self._assign is None:
-            free = b.free_robots()
-            live = b.live_tasks()
-            owned = tuple(t for t in plan.order if t in live)
-            shared = (id(plan), round(now, 9), free, owned, b.short_coalitions(), b.mission.id)
-            hit = _assign_memo.get(shared)
-            if hit is None:
-                hit = self._match(plan, now, free)
-                _assign_memo[shared] = hit
-                if len(_assign_memo) > 4096:
-                    _assign_memo.pop(next(iter(_assign_memo)))
-            self._assign_key, self._assign = key, hit
+            self._assign_key, self._assign = key, self._match(plan, now, b.free_robots())
         return self._assign
 
     def _match(self, plan: Plan, now: float, free: tuple[str, ...]) -> Assignment:

@@ -56,11 +56,10 @@ class CoreConfig:
     initial_passes: int = 400  # look-ahead improvement passes for the first plan
     repair_passes: int = 8  # ... and for a re-plan after reality departed from the plan
     # The same where plans include travel (list-schedule passes, each over the whole mission).
-    # More did not shorten `muster sim` makespans (random missions of 10-50 robots, 6 seeds
-    # each: 12/8 passes 220.6 s mean at 30 robots, 4/2 201.3 s, noise either way), and every
-    # agent of `muster up` computes its plans itself.
-    travel_initial_passes: int = 4
-    travel_repair_passes: int = 2
+    # Fewer would be cheaper, but 4/2 lengthened `muster sim` makespans by 4.7 % on average at
+    # 100 robots (6 seeds; 4 of them longer) while 10-50 robots showed only noise.
+    travel_initial_passes: int = 400  # (the look-ahead takes at most 12; the number seeds it)
+    travel_repair_passes: int = 8
     plan_tolerance: float = 0.25  # s: deviation from the plan that triggers a re-plan
     travel_tolerance: float = 2.0  # s: the same where plans include travel estimates
     stall_grace: float = 1.5  # s: an active task untouched this long is led by whoever is best

@@ -302,3 +302,26 @@ def test_the_deviation_watch_answers_as_the_plain_check_at_every_instant(seed, t
         b.version += 1
         for now in sorted(rng.uniform(0.0, horizon) for _ in range(6)):
             assert strat._deviation(now) == _reference_deviation(strat, now)
+
+
+def test_every_matching_a_robot_acts_on_is_the_one_its_beliefs_give_now(monkeypatch):
+    """A matching is reused while the plan and the beliefs stand; it must then be what matching
+    afresh would give. (A memo shared by the cores of one process, keyed by the plan's id,
+    handed robots stale matchings: ids are reused once plans are freed, and the key missed who
+    could take a next task.)"""
+    from agent.dptss import Dptss
+    from missions.generate import random_mission
+    from muster.sim.engine import SimOptions, simulate
+
+    stale: list[tuple[str, float]] = []
+    reused = Dptss.assignment
+
+    def checked(self, now):
+        got = reused(self, now)
+        if got != self._match(self.plan, now, self.view.beliefs.free_robots()):
+            stale.append((self.view.me, now))
+        return got
+
+    monkeypatch.setattr(Dptss, "assignment", checked)
+    assert simulate(random_mission(60, 30, seed=1), SimOptions(seed=1)).achieved
+    assert stale == []
