@@ -25,6 +25,10 @@ from .lookahead import Plan, fixed_tasks, make_plan
 from .strategy import BidDecision, Selection, Strategy
 
 DUE_EPS = 1e-6
+# Matchings by everything they read (`Dptss._match_inputs`), shared by the cores of one process:
+# in `muster sim` robots with the same beliefs match once between them.
+_assign_memo: dict[tuple, "Assignment"] = {}
+ASSIGN_MEMO_SIZE = 4096
 _NOW = object()  # a deviation "now": whenever it is noticed
 
 
@@ -176,8 +180,29 @@ class Dptss(Strategy):
         when = round(now, 9) if plan.mode == "pool" else None
         key = (self._plan_serial, when, b.version, b.alive_version)
         if key != self._assign_key or self._assign is None:
-            self._assign_key, self._assign = key, self._match(plan, now, b.free_robots())
+            free = b.free_robots()
+            shared = self._match_inputs(plan, when, free)
+            hit = _assign_memo.get(shared)
+            if hit is None:
+                hit = _assign_memo[shared] = self._match(plan, now, free)
+                if len(_assign_memo) > ASSIGN_MEMO_SIZE:
+                    _assign_memo.pop(next(iter(_assign_memo)))
+            self._assign_key, self._assign = key, hit
         return self._assign
+
+    def _match_inputs(self, plan: Plan, when: float | None, free: tuple[str, ...]) -> tuple:
+        """Everything `_match` reads, for the memo the cores of one process share: the plan,
+        the clock (pool mode), the free robots, those that could take a next task, the short
+        coalitions with their members' roles, and which planned tasks are open to allocate."""
+        b = self.view.beliefs
+        short = tuple((c.task, c.auction_id, tuple(sorted(c.members.items())))
+                      for c in sorted((c for c in b.coalitions.values() if c.state == "short"),
+                                      key=lambda c: c.task))
+        tasks = b.tasks
+        open_ = tuple(t for t in plan.order if not tasks[t].achieved
+                      and b.live_coalition(t) is None and b.deps_done(tasks[t].task))
+        nextable = () if plan.mode == "pool" else tuple(_busy_with_one(b))
+        return (plan.serial, when, free, nextable, short, open_)
 
     def _match(self, plan: Plan, now: float, free: tuple[str, ...]) -> Assignment:
         b, m = self.view.beliefs, self.view.mission

@@ -17,11 +17,12 @@ believe the same things compute the same schedule. Results are memoised on those
 from __future__ import annotations
 
 import hashlib
+import itertools
 import math
 import random
 from bisect import bisect_right, insort
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from itertools import accumulate
 
@@ -45,6 +46,9 @@ class PlannedTask:
     pools: tuple[tuple[str, int], ...] = ()  # pool mode: robots needed per type
 
 
+_plan_serials = itertools.count()
+
+
 @dataclass(frozen=True)
 class Plan:
     made_at: float
@@ -53,6 +57,8 @@ class Plan:
     makespan: float
     order: tuple[str, ...]  # rough schedule: ascending estimated start, then completion
     alive: frozenset[str]
+    # Unique in the process, unlike id() once plans are freed: what memos of plans key on.
+    serial: int = field(default_factory=lambda: next(_plan_serials), compare=False)
 
     @cached_property
     def _starts(self) -> tuple[float, ...]:
@@ -88,7 +94,10 @@ class FixedTask:
     members: tuple[str, ...]
 
 
-_memo: OrderedDict[tuple, Plan] = OrderedDict()
+# Plans by their inputs, per mission object (kept so that its id is not reused): the cores of
+# one process (muster sim) share them.
+_memo: OrderedDict[int, tuple[Mission, OrderedDict[tuple, Plan]]] = OrderedDict()
+MEMO_MISSIONS = 4
 
 
 def estimated_end(b: Beliefs, task_id: str, members: tuple[str, ...], now: float) -> float:
@@ -142,19 +151,30 @@ def plan_inputs(b: Beliefs, cls: Classifier, t0: float,
 def make_plan(b: Beliefs, cls: Classifier, t0: float, passes: int) -> Plan:
     fixed = fixed_tasks(b, t0)
     key = plan_inputs(b, cls, t0, fixed) + (passes,)
-    hit = _memo.get(key)
+    memo = _plans_for(b.mission)
+    hit = memo.get(key)
     if hit is not None:
-        _memo.move_to_end(key)
+        memo.move_to_end(key)
         return hit
     seed = int.from_bytes(hashlib.blake2b(repr(key).encode(), digest_size=8).digest(), "big")
     if b.mission.zero_travel:
         plan = _pool_plan(b, cls, t0, passes, seed, fixed)
     else:
         plan = _robot_plan(b, cls, t0, passes, seed, fixed)
-    _memo[key] = plan
-    if len(_memo) > MEMO_SIZE:
-        _memo.popitem(last=False)
+    memo[key] = plan
+    if len(memo) > MEMO_SIZE:
+        memo.popitem(last=False)
     return plan
+
+
+def _plans_for(mission: Mission) -> OrderedDict[tuple, Plan]:
+    """The memo of one mission object (missions of one id can differ: tests make many)."""
+    entry = _memo.get(id(mission))
+    if entry is None or entry[0] is not mission:
+        entry = _memo[id(mission)] = (mission, OrderedDict())
+        while len(_memo) > MEMO_MISSIONS:
+            _memo.popitem(last=False)
+    return entry[1]
 
 
 # ------------------------------------------------------------------------------- pool mode

@@ -325,3 +325,17 @@ def test_every_matching_a_robot_acts_on_is_the_one_its_beliefs_give_now(monkeypa
     monkeypatch.setattr(Dptss, "assignment", checked)
     assert simulate(random_mission(60, 30, seed=1), SimOptions(seed=1)).achieved
     assert stale == []
+
+
+def test_missions_of_one_id_do_not_share_plans():
+    """The memo serves the cores of one process; tests (and tools) load many missions, some
+    under the same id, and each must get the plans of its own tasks."""
+    one = dwell_mission(task("a", "x", 1, 2) + task("b", "x", 1, 3))
+    other = dwell_mission(task("a", "x", 1, 5) + task("b", "x", 1, 3))  # same id, same tasks
+    plans = []
+    for mission in (one, other):
+        b = Beliefs(mission, mission.robots[0].id)
+        b.alive = {r.id for r in mission.robots}
+        plans.append(make_plan(b, Classifier(b), 0.0, 4))
+    assert plans[0].tasks["a"].finish - plans[0].tasks["a"].start == 2.0
+    assert plans[1].tasks["a"].finish - plans[1].tasks["a"].start == 5.0
