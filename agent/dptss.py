@@ -351,10 +351,12 @@ class Dptss(Strategy):
         role = _my_role(v.mission, task, v.me, auction.roles)
         if role < 0 or any(c.task == auction.task for c in mine):
             return BidDecision(reason="busy")  # (a member never bids to recruit itself)
-        if len(mine) == 1 and mine[0].state == "executing":  # (the core queues it only then)
-            nxt = self.assignment(now).task_of(v.me)  # (asked only then: it is the dearest)
-            if nxt is not None and nxt[0] == auction.task:
-                return BidDecision(_role_index(task, auction.roles, nxt[1]), cost)
+        # (Asked even when the answer cannot be used: the matching may re-plan now, and a robot
+        # that skipped it re-planned later, from other facts; 5.9 % longer at 100 robots.)
+        nxt = self.assignment(now).task_of(v.me)
+        if nxt is not None and nxt[0] == auction.task and len(mine) == 1 \
+                and mine[0].state == "executing":  # (the core queues it only then)
+            return BidDecision(_role_index(task, auction.roles, nxt[1]), cost)
         stuck = all(c.state == "short" and b.tasks[c.task].started_at < 0 for c in mine)
         if mine and stuck:
             return BidDecision(role, cost + SWITCH_PENALTY)
