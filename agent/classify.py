@@ -13,7 +13,6 @@ successors, an auction or coalition change dirties its task, a death or birth di
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Iterable
 
 import networkx as nx
@@ -21,6 +20,7 @@ import networkx as nx
 from missions.model import Mission, Task
 
 from .beliefs import Beliefs
+from .mission_memo import MissionMemo
 
 CLASSES = ("ineligible", "achieved", "in_execution", "active", "inactive")
 
@@ -77,20 +77,13 @@ def can_fill_types(mission: Mission, task: Task, per_type: dict[str, int]) -> bo
 
 
 # Whether a team (robots per type) can fill a task's roles, shared by the cores of one process
-# (`muster sim` runs a thousand robots that each ask it of every task): mission identity ->
-# (the mission, kept so that its id is not reused, and (task, team) -> answer). A few missions.
-_FILLABLE: OrderedDict[int, tuple[Mission, dict[tuple, bool]]] = OrderedDict()
-FILLABLE_MISSIONS = 4
+# (`muster sim` runs a thousand robots that each ask it of every task): (task, team) -> answer.
+_FILLABLE = MissionMemo()
 
 
 def _fillable(mission: Mission, task: Task, per_type: dict[str, int],
               key: tuple[tuple[str, int], ...]) -> bool:
-    entry = _FILLABLE.get(id(mission))
-    if entry is None or entry[0] is not mission:
-        entry = _FILLABLE[id(mission)] = (mission, {})
-        while len(_FILLABLE) > FILLABLE_MISSIONS:
-            _FILLABLE.popitem(last=False)
-    answers = entry[1]
+    answers = _FILLABLE.of(mission)
     got = answers.get((task.id, key))
     if got is None:
         got = answers[(task.id, key)] = can_fill_types(mission, task, per_type)

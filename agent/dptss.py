@@ -70,7 +70,7 @@ class Dptss(Strategy):
         self._plan_penalties = 0  # beliefs.penalties when the plan was made
         self._plan_serial = 0  # bumped with every plan taken (the deviation watch follows it)
         self._watch_key: tuple | None = None
-        self._watch: tuple[float, list[tuple[float, float]], object] = (math.inf, [], None)
+        self._watch: tuple[float, list[float], object] = (math.inf, [], None)
 
     # ------------------------------------------------------------------ the rough schedule
     def current_plan(self, now: float) -> Plan:
@@ -110,30 +110,27 @@ class Dptss(Strategy):
         that read the clock ("not started by its planned start plus the tolerance") are kept as
         thresholds, so a robot hearing call after call at new instants, with nothing else
         changed, answers from them without going over the mission again."""
-        key = (self._plan_serial, self.view.beliefs.version, self._plan_penalties)
+        key = (self._plan_serial, self.view.beliefs.version)
         if self._watch_key != key:
             self._watch, self._watch_key = self._deviation_watch(), key
         first_due, timed, fact = self._watch
-        if now <= first_due:  # no clock check fails yet: the first belief check answers
-            return now if fact is _NOW else fact
-        for threshold, value in timed:
-            if now > threshold:
-                return value
+        if now > first_due:  # some clock check fails: the first of them in order answers
+            return next(t for t in timed if now > t)
         return now if fact is _NOW else fact
 
-    def _deviation_watch(self) -> tuple[float, list[tuple[float, float]], object]:
+    def _deviation_watch(self) -> tuple[float, list[float], object]:
         """The checks of `_deviation` in order, up to the first that fails on beliefs alone:
-        (earliest clock threshold, [(threshold, deviation time)], that first failure: a time,
-        _NOW for "now", or None)."""
+        (earliest clock threshold, the clock thresholds (each, once passed, is the deviation's
+        time), that first failure: a time, _NOW for "now", or None)."""
         b, p = self.view.beliefs, self.plan
         assert p is not None
         # With travel, the plan's times are estimates of driving too: allow them more slack.
         tol = self.view.config.plan_tolerance if p.mode == "pool" else \
             self.view.config.travel_tolerance
-        timed: list[tuple[float, float]] = []
+        timed: list[float] = []
 
-        def watch(fact: object) -> tuple[float, list[tuple[float, float]], object]:
-            return min((t for t, _ in timed), default=math.inf), timed, fact
+        def watch(fact: object) -> tuple[float, list[float], object]:
+            return min(timed, default=math.inf), timed, fact
 
         if p.alive != frozenset(b.alive) or self._plan_penalties != b.penalties:
             return watch(_NOW)  # (a robot failed a task: the plan may count on it for that task)
@@ -145,7 +142,7 @@ class Dptss(Strategy):
             elif ts.started_at < 0:  # its coalition gave it up
                 return watch(_NOW)
             else:
-                timed.append((end + tol, end + tol))
+                timed.append(end + tol)
         for tid, pt in p.tasks.items():
             ts = b.tasks[tid]
             if ts.achieved:
@@ -154,9 +151,9 @@ class Dptss(Strategy):
             elif ts.started_at >= 0:
                 if abs(ts.started_at - pt.start) > tol:
                     return watch(ts.started_at)
-                timed.append((pt.finish + tol, pt.finish + tol))
+                timed.append(pt.finish + tol)
             else:
-                timed.append((pt.start + tol, pt.start + tol))
+                timed.append(pt.start + tol)
         for tid, ts in b.tasks.items():  # a start the plan did not foresee
             if ts.started_at >= 0 and not ts.achieved and tid not in p.tasks \
                     and tid not in self.plan_fixed:

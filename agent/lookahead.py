@@ -32,6 +32,7 @@ from .beliefs import Beliefs
 from .classify import Classifier
 from .coalition import robot_sort_key
 from .costs import FAILURE_PENALTY, execution_time
+from .mission_memo import MissionMemo
 from .sgs import Job, Problem, critical_path_bound, improve
 
 MEMO_SIZE = 512
@@ -94,10 +95,8 @@ class FixedTask:
     members: tuple[str, ...]
 
 
-# Plans by their inputs, per mission object (kept so that its id is not reused): the cores of
-# one process (muster sim) share them.
-_memo: OrderedDict[int, tuple[Mission, OrderedDict[tuple, Plan]]] = OrderedDict()
-MEMO_MISSIONS = 4
+# Plans by their inputs, per mission object: the cores of one process (muster sim) share them.
+_memo = MissionMemo(OrderedDict)
 
 
 def estimated_end(b: Beliefs, task_id: str, members: tuple[str, ...], now: float) -> float:
@@ -135,23 +134,20 @@ def _fixed(b: Beliefs, task_id: str, now: float) -> FixedTask:
     return FixedTask(task_id, estimated_end(b, task_id, members, now), members)
 
 
-def plan_inputs(b: Beliefs, cls: Classifier, t0: float,
-                fixed: list[FixedTask] | None = None) -> tuple:
+def plan_inputs(b: Beliefs, cls: Classifier, t0: float, fixed: list[FixedTask]) -> tuple:
     """The shared beliefs a plan depends on (memo key and seed source); `fixed` is
-    `fixed_tasks(b, t0)` when the caller has it already."""
+    `fixed_tasks(b, t0)`."""
     achieved = tuple(sorted(t for t, s in b.tasks.items() if s.achieved))
-    if fixed is None:
-        fixed = fixed_tasks(b, t0)
-    fixed = tuple(sorted((f.task, round(f.end, 6), f.members) for f in fixed))
+    held = tuple(sorted((f.task, round(f.end, 6), f.members) for f in fixed))
     free = tuple(sorted(t for t in cls.eligible_for_plan()))
     alive = tuple(sorted(b.alive))
-    return (b.mission.id, round(t0, 6), achieved, fixed, free, alive)
+    return (b.mission.id, round(t0, 6), achieved, held, free, alive)
 
 
 def make_plan(b: Beliefs, cls: Classifier, t0: float, passes: int) -> Plan:
     fixed = fixed_tasks(b, t0)
     key = plan_inputs(b, cls, t0, fixed) + (passes,)
-    memo = _plans_for(b.mission)
+    memo: OrderedDict[tuple, Plan] = _memo.of(b.mission)
     hit = memo.get(key)
     if hit is not None:
         memo.move_to_end(key)
@@ -165,16 +161,6 @@ def make_plan(b: Beliefs, cls: Classifier, t0: float, passes: int) -> Plan:
     if len(memo) > MEMO_SIZE:
         memo.popitem(last=False)
     return plan
-
-
-def _plans_for(mission: Mission) -> OrderedDict[tuple, Plan]:
-    """The memo of one mission object (missions of one id can differ: tests make many)."""
-    entry = _memo.get(id(mission))
-    if entry is None or entry[0] is not mission:
-        entry = _memo[id(mission)] = (mission, OrderedDict())
-        while len(_memo) > MEMO_MISSIONS:
-            _memo.popitem(last=False)
-    return entry[1]
 
 
 # ------------------------------------------------------------------------------- pool mode

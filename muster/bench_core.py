@@ -29,6 +29,7 @@ from rich.table import Table
 from missions.generate import random_mission
 
 from .errors import UsageError, user_errors
+from . import inputs
 from .inputs import check_strategy
 from .sim.engine import SimOptions, Simulation
 
@@ -112,13 +113,7 @@ def _stop(child: subprocess.Popen) -> tuple[str, str]:
 
 
 def parse_sizes(text: str) -> list[int]:
-    try:
-        sizes = [int(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise UsageError(f"--robots {text!r}: expected sizes like 100,300,1000") from None
-    if not sizes or any(n < 1 for n in sizes):
-        raise UsageError(f"--robots {text!r}: every size must be at least 1")
-    return sizes
+    return inputs.parse_sizes(text, minimum=1, example="100,300,1000")
 
 
 def _table(rows: list[dict]) -> Table:

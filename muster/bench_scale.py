@@ -38,6 +38,7 @@ from monitor.events import read_events
 from monitor.invariants import check, fillable
 from monitor.latency import allocation_latencies, award_latencies, percentile
 
+from . import inputs
 from .errors import UsageError, user_errors
 from .sim.engine import SimOptions, simulate
 
@@ -187,13 +188,7 @@ def _table(rows: list[dict]) -> Table:
 
 
 def parse_sizes(text: str) -> list[int]:
-    try:
-        sizes = [int(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise UsageError(f"--robots {text!r}: expected sizes like 10,30,50") from None
-    if not sizes or any(n < 2 for n in sizes):
-        raise UsageError(f"--robots {text!r}: every size must be at least 2")
-    return sizes
+    return inputs.parse_sizes(text, minimum=2, example="10,30,50")
 
 
 def register(bench_app: typer.Typer) -> None:

@@ -46,6 +46,17 @@ def parse_kills(specs: list[str], mission: Mission) -> tuple[tuple[str, float], 
     return tuple(out)
 
 
+def parse_sizes(text: str, minimum: int, example: str) -> list[int]:
+    """`--robots 10,30,50`: fleet sizes of a benchmark, each at least `minimum`."""
+    try:
+        sizes = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"--robots {text!r}: expected sizes like {example}") from None
+    if not sizes or any(n < minimum for n in sizes):
+        raise UsageError(f"--robots {text!r}: every size must be at least {minimum}")
+    return sizes
+
+
 def check_strategy(strategy: str) -> str:
     """`--strategy NAME`: one of the decision core's strategies."""
     from agent.core import STRATEGIES
