@@ -15,8 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-import networkx as nx
-
 from missions.model import Mission, Task
 
 from .beliefs import Beliefs
@@ -64,6 +62,8 @@ def can_fill_types(mission: Mission, task: Task, per_type: dict[str, int]) -> bo
             if f:
                 have[f[0]] += per_type[t]
         return all(h >= role.count for h, role in zip(have, task.roles))
+    import networkx as nx  # (only here: each robot process would pay its import otherwise)
+
     g = nx.DiGraph()
     for i, role in enumerate(task.roles):
         g.add_edge("src", ("role", i), capacity=role.count)

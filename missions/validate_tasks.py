@@ -4,12 +4,15 @@ Feasibility follows the paper's executability rule (DPTSS §IV-A: a task is exec
 suitable robots exist): every role needs `count` robots holding all its capabilities, and since a
 robot fills only one role of a task, a multi-role task needs a matching of robots to role slots
 (networkx Hopcroft-Karp) as large as its reqno.
+
+networkx is imported only where it is needed: to explain a dependency cycle (graphlib finds
+there is one) and to match roles that draw on the same robots. Every robot process loads and
+checks its mission, and importing networkx cost each of them 0.1-0.2 s of CPU.
 """
 
 from __future__ import annotations
 
-import networkx as nx
-from networkx.algorithms import bipartite
+import graphlib
 
 from protocol.keys import valid_id
 
@@ -134,18 +137,28 @@ def _check_times(c: Checker, w: str, t: Task) -> None:
 def check_dag(c: Checker) -> None:
     """Unknown and self dependencies, then every cycle (one per strongly connected component)."""
     ids = {t.id for t in c.m.tasks}
-    g = nx.DiGraph()
+    preds: dict[str, dict[str, None]] = {}  # (dicts: the file's order, for the messages)
     index: dict[str, int] = {}
     for i, t in enumerate(c.m.tasks):
         index.setdefault(t.id, i)
-        g.add_node(t.id)
+        mine = preds.setdefault(t.id, {})
         for d in t.deps:
             if d == t.id:
                 c.add(_where(c, i, t) + ".deps", f"task '{t.id}' depends on itself")
             elif d not in ids:
                 c.add(_where(c, i, t) + ".deps", f"unknown dependency '{d}': no task has that id")
             else:
-                g.add_edge(d, t.id)
+                mine[d] = None
+    try:
+        graphlib.TopologicalSorter(preds).prepare()
+        return
+    except graphlib.CycleError:
+        pass
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(preds)
+    g.add_edges_from((d, t) for t, ds in preds.items() for d in ds)
     for comp in nx.strongly_connected_components(g):
         if len(comp) < 2:
             continue
@@ -219,6 +232,9 @@ def _check_total(c: Checker, i: int, t: Task, capable: list[list[Robot]]) -> Non
     union = frozenset().union(*sets)
     if sum(len(s) for s in sets) == len(union):
         return  # roles draw on disjoint robots: the per-role counts already decide
+    import networkx as nx
+    from networkx.algorithms import bipartite
+
     g = nx.Graph()
     slots = [("slot", k, j) for k, role in enumerate(t.roles) for j in range(role.count)]
     g.add_nodes_from(slots)

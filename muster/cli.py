@@ -10,35 +10,55 @@ import faulthandler
 import signal
 import sys
 
+import importlib
+from typing import Any
+
 import typer
 
-app = typer.Typer(
-    name="muster",
-    help="Decentralized runtime for teams of heterogeneous robots (DPTSS over Zenoh).",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
+HELP = "Decentralized runtime for teams of heterogeneous robots (DPTSS over Zenoh)."
+# Command name -> the module that registers it, in --help order. A process started for one
+# command imports that module alone: every robot is a `muster agent` process, and importing the
+# bench, mission and report modules too cost each of them a quarter second of CPU at start-up.
+COMMANDS: dict[str, str] = {
+    "mission": "cmd_mission", "bench": "cmd_bench", "router": "cmd_router",
+    "world": "cmd_world", "sim": "cmd_sim", "agent": "cmd_agent", "up": "cmd_up",
+    "kill": "cmd_kill", "revive": "cmd_kill", "monitor": "cmd_monitor", "watch": "cmd_watch",
+    "status": "cmd_watch", "report": "cmd_report",
+}
 
 
-def _register() -> None:
-    # Command groups register themselves; the order here is the order in --help.
-    from . import cmd_bench, cmd_mission
+def build(command: str | None = None) -> typer.Typer:
+    """The `muster` app with every command, or only the module that registers `command`."""
+    app = typer.Typer(name="muster", help=HELP, no_args_is_help=True, add_completion=False,
+                      pretty_exceptions_enable=False)
 
-    cmd_mission.register(app)
-    cmd_bench.register(app)
-    from . import cmd_router; cmd_router.register(app)  # noqa: E702
-    from . import cmd_world; cmd_world.register(app)  # noqa: E702
-    from . import cmd_sim; cmd_sim.register(app)  # noqa: E702
-    from . import cmd_agent; cmd_agent.register(app)  # noqa: E702
-    from . import cmd_up; cmd_up.register(app)  # noqa: E702
-    from . import cmd_kill; cmd_kill.register(app)  # noqa: E702
-    from . import cmd_monitor; cmd_monitor.register(app)  # noqa: E702
-    from . import cmd_watch; cmd_watch.register(app)  # noqa: E702
-    from . import cmd_report; cmd_report.register(app)  # noqa: E702
+    @app.callback()
+    def _group() -> None:
+        # (a group even when one command is registered: `muster agent ...` keeps its name)
+        pass
+
+    modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(
+        COMMANDS.values()))
+    for name in modules:
+        importlib.import_module(f"{__package__}.{name}").register(app)
+    return app
 
 
-_register()
+def command_of(argv: list[str]) -> str | None:
+    """The command an argument list names (its first word), or None (`--help`, nothing)."""
+    for arg in argv:
+        if arg.startswith("-"):
+            return None  # an option before any command: only --help exists there
+        return arg
+    return None
+
+
+def __getattr__(name: str) -> Any:
+    if name == "app":  # the whole app, for tests and tools that drive it in-process
+        globals()["app"] = built = build()
+        return built
+    raise AttributeError(name)
+
 
 SWITCH_INTERVAL = 0.0005  # s: how long a running thread keeps the GIL from a waiting one
 
@@ -53,4 +73,4 @@ def main() -> None:
     # when a thread is waiting (a round trip through a router with the receiver doing CPU work:
     # 5.2 ms at 5 ms, 0.76 ms at 0.5 ms; docs/zenoh.md §6).
     sys.setswitchinterval(SWITCH_INTERVAL)
-    app()
+    build(command_of(sys.argv[1:]))()
