@@ -149,7 +149,12 @@ class Dptss(Strategy):
                 if abs(ts.achieved_at - pt.finish) > tol:
                     return watch(ts.achieved_at)
             elif ts.started_at >= 0:
-                if abs(ts.started_at - pt.start) > tol:
+                # With travel, a start earlier than planned is no news: its robots were planned
+                # for it, and its early end is (the achievement check). Re-planning on it was
+                # two re-plans in three on generated missions, and made no plan better.
+                early_ok = p.mode == "robots"
+                if ts.started_at - pt.start > tol or (pt.start - ts.started_at > tol
+                                                      and not early_ok):
                     return watch(ts.started_at)
                 timed.append(pt.finish + tol)
             else:

@@ -266,7 +266,8 @@ def _reference_deviation(st, now: float):
             if abs(ts.achieved_at - pt.finish) > tol:
                 return ts.achieved_at
         elif ts.started_at >= 0:
-            if abs(ts.started_at - pt.start) > tol:
+            late = ts.started_at - pt.start
+            if late > tol or (-late > tol and p.mode == "pool"):  # (with travel: late only)
                 return ts.started_at
             if now > pt.finish + tol:
                 return pt.finish + tol
@@ -302,6 +303,41 @@ def test_the_deviation_watch_answers_as_the_plain_check_at_every_instant(seed, t
         b.version += 1
         for now in sorted(rng.uniform(0.0, horizon) for _ in range(6)):
             assert strat._deviation(now) == _reference_deviation(strat, now)
+
+
+def _first_task_started(m, shift: float):
+    """A started core's plan, with the first planned task started `shift` s off its plan."""
+    core, _ = started_core(m, m.robots[0].id)
+    strat, b = core.strategy, core.b
+    plan = strat.current_plan(0.0)
+    first = plan.order[0]
+    b.tasks[first].started_at = max(0.0, plan.tasks[first].start + shift)
+    b.version += 1
+    return strat, plan.tasks[first].start, b.tasks[first].started_at
+
+
+def test_with_travel_an_early_start_is_no_deviation_and_a_late_one_is():
+    from missions.generate import random_mission
+
+    m = random_mission(12, 6, seed=4)
+    tol = CoreConfig().travel_tolerance
+    strat, planned, _ = _first_task_started(m, 0.0)
+    assert planned > tol + 1.0  # (travel first: an early start is possible)
+    strat, planned, started = _first_task_started(m, -(tol + 1.0))
+    assert strat._deviation(planned) is None  # (at its planned start, nothing is overdue)
+    strat, planned, started = _first_task_started(m, tol + 1.0)
+    assert strat._deviation(started) == started
+
+
+def test_without_travel_an_early_start_is_a_deviation():
+    m = to_mission(parse_sm(f"{J30}/j301_1.sm"))
+    core, _ = started_core(m, m.robots[0].id)
+    strat, b = core.strategy, core.b
+    plan = strat.current_plan(0.0)
+    later = next(t for t in plan.order if plan.tasks[t].start > 1.0)
+    b.tasks[later].started_at = 0.0
+    b.version += 1
+    assert strat._deviation(0.0) == 0.0
 
 
 def test_every_matching_a_robot_acts_on_is_the_one_its_beliefs_give_now(monkeypatch):
