@@ -64,8 +64,9 @@ class RuntimeConfig:
     snapshot_timeout: float = 1.0  # wall s for the replies to `get snapshot/*`
     # sim s between periodic ticks: only a safety net, since the core asks for a wake-up at
     # every time it cares about (`muster sim` runs it on those alone); at 0.2 s every idle
-    # agent decided 25 times a wall second at x5
-    tick_period: float = 1.0
+    # agent decided 25 times a wall second at x5, and at 1.0 s the ticks were still one core
+    # event in ten at 30 robots
+    tick_period: float = 5.0
     max_poll: float = 0.05  # wall s: the loop looks at the clock at least this often
     reconcile_every: float = 5.0  # wall s between liveliness reconciliations
     snapshot_refresh: float = 1.0  # wall s: the cached snapshot is refreshed at least this often
