@@ -14,7 +14,11 @@ pusher whose box will not budge, a body whose battery ran out. Each member watch
   execution time (Table I: a dwell or an inspection point holds still that long by design, a
   push takes the box's drive), plus TRAVEL_ALLOWANCE times the drive left to the step's goal
   at the robot's speed (a body may report only its start and its arrival, as the kinematic
-  world of `muster sim` does): 20 s plus the work and the drive, with the defaults.
+  world of `muster sim` does): 20 s plus the work and the drive, with the defaults;
+- an **obstruction** is shorter: once the world reports the task blocked while as many robots
+  work it as it says are needed (its `reqno`: a box that enough pushers press on and that does
+  not move), the bound is `stall_after` from that report. Waiting twice a push's whole drive
+  for a box wedged at a wall or against other boxes cost 84-107 s per attempt at 30 robots.
 
 Pure: the core feeds it and asks which of its coalitions are stalled at a given sim time.
 """
@@ -25,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 from missions.model import Mission, Task, distance
+from protocol.messages import TaskEvent
 
 from .costs import execution_time
 from .execution import Body, Controller
@@ -41,6 +46,12 @@ class _Watch:
     best: float = math.inf  # nearest distance to the step's goal so far
     world: float = -1.0  # the world's progress at the last progress
     drive: float = 0.0  # sim s the drive left to the goal takes, at the last progress
+    obstructed: float = math.inf  # sim time the world first said "blocked, though enough"
+
+
+def obstructed(ev: TaskEvent) -> bool:
+    """The world says the task is blocked although as many robots work it as it needs."""
+    return ev.state == "blocked" and 0 < ev.reqno <= len(ev.robots)
 
 
 def stall_bound(mission: Mission, task: Task, speed: float, stall_after: float,
@@ -86,11 +97,17 @@ class StallWatch:
             elif w.best == math.inf:
                 w.best, w.drive = d, d / self.speed
 
-    def world(self, aid: str, state: str, progress: float, now: float) -> None:
-        """A world task event for the member's task."""
+    def world(self, aid: str, state: str, progress: float, now: float,
+              obstructed: bool = False) -> None:
+        """A world task event for the member's task; `obstructed`: it says the task is blocked
+        although as many robots as it needs work it."""
         w = self._w.setdefault(aid, _Watch(since=now))
         if state == "started" or progress > w.world + WORLD_STEP:
             w.since, w.world = now, max(w.world, progress)
+        if not obstructed:
+            w.obstructed = math.inf
+        elif w.obstructed == math.inf:
+            w.obstructed = now
 
     def idle_for(self, aid: str, now: float) -> float:
         """Sim seconds since the last progress in coalition `aid` (0 when not watched)."""
@@ -102,7 +119,8 @@ class StallWatch:
         w = self._w.get(aid)
         if w is None:
             return math.inf
-        return w.since + stall_bound(self.mission, task, self.speed, self.stall_after, w.drive)
+        return min(w.since + stall_bound(self.mission, task, self.speed, self.stall_after,
+                                         w.drive), w.obstructed + self.stall_after)
 
     def stalled(self, aid: str, task: Task, now: float) -> bool:
         return now >= self.due(aid, task) - 1e-9

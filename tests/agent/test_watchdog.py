@@ -238,3 +238,54 @@ def test_a_robot_that_gave_a_task_up_leaves_it_to_another_able_one_even_a_busy_o
     for t in range(122, 140):
         later += r1.handle_many([BodyUpdate(float(t), 1.0, 5.0, 500.0), Tick(float(t))])
     assert "c" in [a.task for a in bodies(later, Award)]  # the only one left: it tries again
+
+
+def test_blocked_with_enough_robots_at_it_is_an_obstruction_with_the_short_bound() -> None:
+    w = StallWatch(MISSION, 1.0, 20.0)
+    ctl = ctl_at((10.0, 5.0))
+    w.body("a", ctl, Body(9.0, 5.0), 0.0)
+    w.world("a", "started", 0.3, 0.0)
+    full = w.due("a", TASK)
+    assert full > 40.0
+    w.world("a", "blocked", 0.3, 5.0, obstructed=False)  # too few: the leader recruits
+    assert w.due("a", TASK) == full
+    w.world("a", "blocked", 0.3, 6.0, obstructed=True)
+    w.world("a", "blocked", 0.3, 9.0, obstructed=True)  # (counted from the first report)
+    assert w.due("a", TASK) == 26.0
+    w.world("a", "progress", 0.5, 12.0)  # it moves again: the full bound, from now
+    assert w.due("a", TASK) > 12.0 + 20.0 and w.idle_for("a", 12.0) == 0.0
+
+
+def test_what_counts_as_an_obstruction() -> None:
+    from agent.watchdog import obstructed
+
+    def ev(state: str, reqno: int, robots: tuple[str, ...]) -> TaskEvent:
+        return TaskEvent(task="c", state=state, progress=0.1, reqno=reqno, robots=robots)
+
+    assert obstructed(ev("blocked", 2, ("r1", "r2")))
+    assert obstructed(ev("blocked", 1, ("r1", "r2")))
+    assert not obstructed(ev("blocked", 3, ("r1", "r2")))  # short of robots: recruit
+    assert not obstructed(ev("blocked", 0, ("r1",)))
+    assert not obstructed(ev("progress", 1, ("r1",)))
+
+
+def _stalled_at(out_by_time: list[tuple[float, list]]) -> float:
+    return next(t for t, out in out_by_time
+                if any(b.reason == "stalled" for b in bodies(out, Leave)))
+
+
+def test_a_member_the_world_says_is_obstructed_gives_up_after_stall_after() -> None:
+    def run(blocked: bool) -> float:
+        r1, _ = core("r1")
+        if blocked:
+            r1.handle(WorldTask(2.0, TaskEvent(task="c", state="blocked", progress=0.0, reqno=1,
+                                               robots=("r1",), detail="can does not move"),
+                                2.0))
+        seen = []
+        for t in range(1, 81):
+            seen.append((float(t), r1.handle_many([BodyUpdate(float(t), 1.0, 5.0, 500.0),
+                                                   Tick(float(t))])))
+        return _stalled_at(seen)
+
+    assert run(blocked=True) == 22.0  # the report at 2 s, plus stall_after
+    assert run(blocked=False) > 40.0
