@@ -17,7 +17,7 @@ pusher whose box will not budge, a body whose battery ran out. Each member watch
   world of `muster sim` does): 20 s plus the work and the drive, with the defaults;
 - an **obstruction** is shorter: once the world reports the task blocked while as many robots
   work it as it says are needed (its `reqno`: a box that enough pushers press on and that does
-  not move), the bound is `stall_after` from that report. Waiting twice a push's whole drive
+  not move), the bound is `stall_after` from that report; only progress ends it. Waiting twice a push's whole drive
   for a box wedged at a wall or against other boxes cost 84-107 s per attempt at 30 robots.
 
 Pure: the core feeds it and asks which of its coalitions are stalled at a given sim time.
@@ -104,9 +104,10 @@ class StallWatch:
         w = self._w.setdefault(aid, _Watch(since=now))
         if state == "started" or progress > w.world + WORLD_STEP:
             w.since, w.world = now, max(w.world, progress)
-        if not obstructed:
             w.obstructed = math.inf
-        elif w.obstructed == math.inf:
+        # (only progress ends an obstruction: a wedged box jiggles, and the world's events
+        # went blocked, progress, blocked... while it never got further)
+        if obstructed and w.obstructed == math.inf:
             w.obstructed = now
 
     def idle_for(self, aid: str, now: float) -> float:

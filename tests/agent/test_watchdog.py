@@ -250,6 +250,7 @@ def test_blocked_with_enough_robots_at_it_is_an_obstruction_with_the_short_bound
     w.world("a", "blocked", 0.3, 5.0, obstructed=False)  # too few: the leader recruits
     assert w.due("a", TASK) == full
     w.world("a", "blocked", 0.3, 6.0, obstructed=True)
+    w.world("a", "progress", 0.305, 8.0)  # it jiggled: no progress, still obstructed
     w.world("a", "blocked", 0.3, 9.0, obstructed=True)  # (counted from the first report)
     assert w.due("a", TASK) == 26.0
     w.world("a", "progress", 0.5, 12.0)  # it moves again: the full bound, from now
