@@ -30,7 +30,7 @@ from .execution import Controller
 from .greedy import Greedy
 from .strategy import CoreConfig, Strategy, View
 from .parking import park_spot
-from .watchdog import TRAVEL_ALLOWANCE, StallWatch, obstructed
+from .watchdog import TRAVEL_ALLOWANCE, StallWatch, is_obstruction
 
 STRATEGIES: dict[str, type[Strategy]] = {"dptss": Dptss, "greedy": Greedy}
 # sim s after a command for a task before a body not on that task counts as refused (the
@@ -244,7 +244,7 @@ class DecisionCore:
             if ctl.task.id == ev.task and aid not in self.queued:
                 for cmd in ctl.on_world(ev, self.body, self.now):
                     self._emit(cmd)
-                self.watch.world(aid, ev.state, ev.progress, self.now, obstructed(ev))
+                self.watch.world(aid, ev.state, ev.progress, self.now, is_obstruction(ev))
         if self._deferred:  # calls for bids that waited for this world news
             self._answer_deferred()
 

@@ -127,6 +127,10 @@ class Dptss(Strategy):
         # With travel, the plan's times are estimates of driving too: allow them more slack.
         tol = self.view.config.plan_tolerance if p.mode == "pool" else \
             self.view.config.travel_tolerance
+        # With travel, a start earlier than planned is no news: its robots were planned for it,
+        # and its early end is (the achievement check). Re-planning on it was two re-plans in
+        # three on generated missions, and made no plan better.
+        early_ok = p.mode == "robots"
         timed: list[float] = []
 
         def watch(fact: object) -> tuple[float, list[float], object]:
@@ -149,10 +153,6 @@ class Dptss(Strategy):
                 if abs(ts.achieved_at - pt.finish) > tol:
                     return watch(ts.achieved_at)
             elif ts.started_at >= 0:
-                # With travel, a start earlier than planned is no news: its robots were planned
-                # for it, and its early end is (the achievement check). Re-planning on it was
-                # two re-plans in three on generated missions, and made no plan better.
-                early_ok = p.mode == "robots"
                 if ts.started_at - pt.start > tol or (pt.start - ts.started_at > tol
                                                       and not early_ok):
                     return watch(ts.started_at)

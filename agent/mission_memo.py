@@ -29,6 +29,3 @@ class MissionMemo:
             while len(self._by_mission) > MISSIONS_KEPT:
                 self._by_mission.popitem(last=False)
         return entry[1]
-
-    def clear(self) -> None:
-        self._by_mission.clear()

@@ -17,8 +17,9 @@ pusher whose box will not budge, a body whose battery ran out. Each member watch
   world of `muster sim` does): 20 s plus the work and the drive, with the defaults;
 - an **obstruction** is shorter: once the world reports the task blocked while as many robots
   work it as it says are needed (its `reqno`: a box that enough pushers press on and that does
-  not move), the bound is `stall_after` from that report; only progress ends it. Waiting twice a push's whole drive
-  for a box wedged at a wall or against other boxes cost 84-107 s per attempt at 30 robots.
+  not move), the bound is `stall_after` from that report; only progress ends it. Waiting
+  twice a push's whole drive for a box wedged at a wall or against other boxes cost 84-107 s
+  per attempt at 30 robots.
 
 Pure: the core feeds it and asks which of its coalitions are stalled at a given sim time.
 """
@@ -49,7 +50,7 @@ class _Watch:
     obstructed: float = math.inf  # sim time the world first said "blocked, though enough"
 
 
-def obstructed(ev: TaskEvent) -> bool:
+def is_obstruction(ev: TaskEvent) -> bool:
     """The world says the task is blocked although as many robots work it as it needs."""
     return ev.state == "blocked" and 0 < ev.reqno <= len(ev.robots)
 

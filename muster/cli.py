@@ -7,10 +7,9 @@ a message on stderr (muster.errors), never a traceback unless --verbose.
 from __future__ import annotations
 
 import faulthandler
+import importlib
 import signal
 import sys
-
-import importlib
 from typing import Any
 
 import typer

@@ -258,16 +258,16 @@ def test_blocked_with_enough_robots_at_it_is_an_obstruction_with_the_short_bound
 
 
 def test_what_counts_as_an_obstruction() -> None:
-    from agent.watchdog import obstructed
+    from agent.watchdog import is_obstruction
 
     def ev(state: str, reqno: int, robots: tuple[str, ...]) -> TaskEvent:
         return TaskEvent(task="c", state=state, progress=0.1, reqno=reqno, robots=robots)
 
-    assert obstructed(ev("blocked", 2, ("r1", "r2")))
-    assert obstructed(ev("blocked", 1, ("r1", "r2")))
-    assert not obstructed(ev("blocked", 3, ("r1", "r2")))  # short of robots: recruit
-    assert not obstructed(ev("blocked", 0, ("r1",)))
-    assert not obstructed(ev("progress", 1, ("r1",)))
+    assert is_obstruction(ev("blocked", 2, ("r1", "r2")))
+    assert is_obstruction(ev("blocked", 1, ("r1", "r2")))
+    assert not is_obstruction(ev("blocked", 3, ("r1", "r2")))  # short of robots: recruit
+    assert not is_obstruction(ev("blocked", 0, ("r1",)))
+    assert not is_obstruction(ev("progress", 1, ("r1",)))
 
 
 def _stalled_at(out_by_time: list[tuple[float, list]]) -> float:
