@@ -52,7 +52,8 @@ from typing import IO, Any
 EVENT_KINDS = ("run_start", "robot_alive", "robot_dead", "robot_killed", "auction", "award",
                "join", "leave", "task_started", "task_interrupted", "task_stalled",
                "task_achieved",
-               "reassigned", "rejected", "messages", "pose", "monitor_restart", "run_end")
+               "reassigned", "rejected", "messages", "pose", "object", "monitor_restart",
+               "run_end")
 
 Event = dict[str, Any]
 

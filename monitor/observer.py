@@ -24,6 +24,7 @@ from .events import Event, EventLog
 
 POSE_MIN_DIST = 0.25  # m a robot must move before its next `pose` record
 POSE_MIN_DT = 0.5  # sim s between two `pose` records of one robot
+OBJECT_MIN_TURN = 0.2  # rad a box must turn (or move POSE_MIN_DIST) before its next `object`
 DISBANDING = ("disband", "timeout", "withdrawn")  # a leader's leave that ends its coalition
 
 
@@ -58,6 +59,8 @@ class Observer:
     reallocations: int = 0
     poses: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # robot -> t, x, y
     world_poses: bool = False  # world/state seen: poses come from the world, not from statuses
+    objects: dict[str, tuple[float, float, float, float, str]] = field(
+        default_factory=dict)  # box or item -> t, x, y, theta, held_by of its last record
     started: bool = False  # run_start is in the log
     # Leaves that overtook their coalition's award (the network reorders): replayed after it.
     early_leaves: dict[str, list[tuple[str, Leave]]] = field(default_factory=dict)
@@ -87,6 +90,8 @@ class Observer:
                 self.world_poses = True
                 for r in body.robots:
                     self._pose(t, r.id, r.x, r.y, r.battery)
+                for o in body.objects:
+                    self._object(t, o.id, o.x, o.y, o.theta, o.held_by)
             case _:
                 pass
 
@@ -233,6 +238,18 @@ class Observer:
         self._emit(t, "pose", robot=robot, x=round(x, 3), y=round(y, 3),
                    battery=round(battery, 2))
 
+    def _object(self, t: float, oid: str, x: float, y: float, theta: float,
+                held_by: str) -> None:
+        """A box's or item's pose, on the same terms as robots' (a box that turns in place
+        counts too: a jammed push jiggles and spins it), and whenever it is picked or dropped."""
+        last = self.objects.get(oid)
+        if last is not None and held_by == last[4]:
+            moved = math.hypot(x - last[1], y - last[2]) >= POSE_MIN_DIST
+            if t - last[0] < POSE_MIN_DT or not (moved or abs(theta - last[3]) >= OBJECT_MIN_TURN):
+                return
+        self._emit(t, "object", id=oid, x=round(x, 3), y=round(y, 3), theta=round(theta, 3),
+                   held_by=held_by)
+
     # ---------------------------------------------------------------- records -> state
     def _emit(self, t: float, kind: str, **fields: Any) -> Event:
         rec = self.log.add(t, kind, **fields)
@@ -334,6 +351,10 @@ class Observer:
     def _apply_pose(self, rec: Event, t: float) -> None:
         self.poses[rec["robot"]] = (t, rec["x"], rec["y"])
 
+    def _apply_object(self, rec: Event, t: float) -> None:
+        self.objects[rec["id"]] = (t, rec["x"], rec["y"], rec.get("theta", 0.0),
+                                   rec.get("held_by", ""))
+
     def _apply_run_start(self, rec: Event, t: float) -> None:
         self.started = True
 
@@ -344,5 +365,6 @@ _APPLY = {
     "task_interrupted": Observer._apply_interrupted, "task_achieved": Observer._apply_achieved,
     "robot_alive": Observer._apply_alive, "robot_dead": Observer._apply_dead,
     "reassigned": Observer._apply_reassigned, "messages": Observer._apply_messages,
-    "pose": Observer._apply_pose, "run_start": Observer._apply_run_start,
+    "pose": Observer._apply_pose, "object": Observer._apply_object,
+    "run_start": Observer._apply_run_start,
 }

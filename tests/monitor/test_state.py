@@ -349,3 +349,27 @@ def test_the_worlds_late_report_of_an_achievement_recovered_from_a_snapshot_is_n
     assert [e["t"] for e in log.events if e["kind"] == "task_achieved"] == [46.0]
     obs.on_message(60.0, "world", task_event("push-box", "achieved", "r1", progress=1.0))
     assert len([e for e in log.events if e["kind"] == "task_achieved"]) == 2  # a real second
+
+
+def test_boxes_and_items_are_logged_as_they_move_turn_and_change_hands():
+    from monitor.observer import Observer
+    from protocol.messages import ObjectState
+
+    log = EventLog()
+    obs = Observer(log, ("r1", "r2", "r3"))
+
+    def world(t: float, x: float, theta: float = 0.0, held: str = "") -> None:
+        obs.on_message(t, "world", WorldState(time=t, objects=(
+            ObjectState(id="box", x=x, y=1.0, theta=theta, held_by=held),)))
+
+    world(0.0, 1.0)
+    world(1.0, 1.1)  # moved too little: no record
+    world(2.0, 1.5)
+    world(2.2, 2.0)  # too soon after the last
+    world(3.0, 2.0, theta=0.5)  # a box that spins where it is
+    world(3.1, 2.0, theta=0.5, held="r2")  # picked up: at once
+    recs = [(e["t"], e["x"], e["theta"], e["held_by"]) for e in log.events
+            if e["kind"] == "object"]
+    assert recs == [(0.0, 1.0, 0.0, ""), (2.0, 1.5, 0.0, ""), (3.0, 2.0, 0.5, ""),
+                    (3.1, 2.0, 0.5, "r2")]
+    assert obs.objects["box"] == (3.1, 2.0, 1.0, 0.5, "r2")
