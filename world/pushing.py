@@ -49,8 +49,8 @@ class Pushing:
         self.follow = follow  # the controller's path follower, for long approaches
         self.faces: dict[str, int] = {}  # box -> face its pushers press on (see _face)
         self.plans: dict[str, tuple] = {}  # box -> this tick's plan (see _plan)
-        # box -> x, y, t it last moved, and (its pushers, strong enough at it) then
-        self.moved: dict[str, tuple[float, float, float, tuple[int, bool]]] = {}
+        # box -> x, y, t it last moved, its pushers then, since when they were strong enough
+        self.moved: dict[str, tuple[float, float, float, int, float]] = {}
         # box -> (face it was stuck on, until when, face it is pushed across on: -1 not chosen)
         self.sidestep: dict[str, tuple[int, float, int]] = {}
 
@@ -115,18 +115,22 @@ class Pushing:
         force = sum(rb.force for rb in group if rb.pushing)
         whole = sum(rb.force for rb in group)
         ff = bx.friction_force
-        key = (len(group), force > ff)
         if last is None or math.hypot(row[0] - last[0], row[1] - last[1]) > STUCK_STEP \
-                or force <= 0.0 or whole <= ff or key != last[3]:
-            # (too heavy for them is no obstacle; a newcomer needs its time to get there, and
-            # the pushers' time counts from when they were strong enough at the box)
-            self.moved[bx.id] = (row[0], row[1], t, key)
-        elif bx.id in self.faces and t - last[2] > (SIDESTEP_AFTER if force > ff
-                                                    else SIDESTEP_PARTIAL_AFTER):
+                or force <= 0.0 or whole <= ff or len(group) != last[3]:
+            # (too heavy for them is no obstacle; a newcomer needs its time to get there)
+            self.moved[bx.id] = (row[0], row[1], t, len(group), math.inf)
+            last = self.moved[bx.id]
+        # The pushers' time counts from when they were first strong enough at the box, and a
+        # moment out of contact does not restart it: a pusher that kept losing its slot and
+        # finding it again reset this watch for 60 s, and the box never sidestepped.
+        strong = min(last[4], t) if force > ff else last[4]
+        self.moved[bx.id] = (*last[:4], strong)
+        if bx.id in self.faces and (t - strong > SIDESTEP_AFTER
+                                    or t - last[2] > SIDESTEP_PARTIAL_AFTER):
             # Strong enough but stopped, or strong enough together while some cannot reach
             # their slots (the box wedged against others at a crowded zone's edge).
             self.sidestep[bx.id] = (self.faces[bx.id], t + SIDESTEP_TIME, -1)
-            self.moved[bx.id] = (row[0], row[1], t + SIDESTEP_TIME, key)
+            self.moved[bx.id] = (row[0], row[1], t + SIDESTEP_TIME, len(group), math.inf)
 
     def _plan(self, bx: BoxBody, row: list[float], group: list[RobotBody],
               t: float = 0.0) -> tuple:
@@ -157,9 +161,9 @@ class Pushing:
         laterals = [(c - (first - 1) / 2.0) * spacing for c in range(first)]
         laterals = self._fit(row, ux, uy, h + r + 0.02, laterals, w + 0.5 * r, r)
         for k in range(0, len(rel), first):  # rows of `first`; latecomers queue behind
-            row_members = sorted(rel[k:k + first], key=lambda a: (a[1], a[2]))
-            for col, (_, _, rid) in enumerate(row_members):
-                slots[rid] = (laterals[col], h + r + 0.02 + (k // first) * spacing)
+            back = h + r + 0.02 + (k // first) * spacing
+            for rid, lateral in _columns(rel[k:k + first], laterals).items():
+                slots[rid] = (lateral, back)
         return face, spacing, slots
 
     def _clear(self, bx: BoxBody, x: float, y: float, dx: float, dy: float) -> float:
@@ -292,3 +296,22 @@ def box_gap(p: Point, centre: Point, ca: float, sa: float, half: Point) -> float
     dx, dy = p[0] - centre[0], p[1] - centre[1]
     lx, ly = abs(dx * ca + dy * sa) - half[0], abs(-dx * sa + dy * ca) - half[1]
     return math.hypot(max(lx, 0.0), max(ly, 0.0))
+
+
+def _columns(members: list[tuple[float, float, str]], laterals: list[float]) -> dict[str, float]:
+    """Columns (lateral offsets) for one row of pushers, given as (along, lateral, id).
+
+    A full row is ordered across the face, so no two have to swap places. A short row (the
+    last, behind the others) takes the columns nearest its pushers: a lone pusher of the second
+    row sent to the first column while it stood behind the second never pushed the one ahead,
+    and two of three scouts' 15 N could not move a 36 N box (box-t90, 50 robots)."""
+    row = sorted(members, key=lambda a: (a[1], a[2]))
+    if len(row) >= len(laterals):
+        return {rid: lat for (_, _, rid), lat in zip(row, laterals)}
+    free = list(laterals)
+    out: dict[str, float] = {}
+    for _, lat, rid in row:  # across the face, each to the nearest column still free
+        pick = min(free, key=lambda c: (abs(c - lat), c))
+        free.remove(pick)
+        out[rid] = pick
+    return out

@@ -195,3 +195,58 @@ def test_a_box_goes_round_another_box_lying_in_its_way_without_touching_it():
     assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=60.0), box_xy(sim)
     w = next(o for o in sim.state().objects if o.id == "w")
     assert abs(w.x - 7.0) < 0.02 and abs(w.y - 8.0) < 0.02
+
+
+def test_three_scouts_bring_a_box_into_a_crowded_zone_past_a_box_at_its_edge():
+    """box-t90 (50 robots): three 15 N scouts for a 36 N box; the third, alone in the second
+    row, was sent behind the first while it stood behind the second, so it never pushed, and
+    its slot-finding reset the stuck watch, so the box never sidestepped the box lying at the
+    zone's edge either. 300 s lost over three coalitions. The geometry is that run's."""
+    from missions.model import RobotType
+
+    scout = RobotType("scout", {"camera": 1.0, "push": 0.4}, speed=1.0, force=15.0,
+                      radius=0.2, mass=6.0)
+    robots = [(f"s{i}", scout, p) for i, p in enumerate(((3.607, 10.586), (4.038, 10.181),
+                                                          (4.047, 10.58)))]
+    boxes = [Box("b1", (3.838, 11.081), size=(0.6, 0.6), mass=36.0 / (G * 0.5), friction=0.5),
+             Box("b2", (2.004, 11.709), size=(0.6, 0.6), mass=7.34, friction=0.5)]
+    m = mission(robots, boxes=boxes, zones=[Zone("west", Rect(0.0, 10.798, 3.152, 15.002))],
+                size=(25.8, 25.8),
+                tasks=[Task("p1", "push", (role("push", count=3),), object="b1", target="west")])
+    sim = WorldSim(m, seed=0)
+    for rid, _, _ in robots:
+        assert sim.apply(Command(robot=rid, kind="push", task="p1", target="b1",
+                                 x=1.226, y=11.675))
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=60.0), box_xy(sim)
+
+
+def test_a_lone_pusher_of_the_last_row_takes_the_column_it_stands_behind():
+    from world.pushing import _columns
+
+    laterals = [-0.22, 0.22]
+    assert _columns([(-0.9, 0.2, "r40")], laterals) == {"r40": 0.22}
+    assert _columns([(-0.9, -0.3, "r40")], laterals) == {"r40": -0.22}
+    # a full row keeps its order across the face: nobody swaps places
+    assert _columns([(-0.5, 0.3, "a"), (-0.5, -0.1, "b")], laterals) == {"b": -0.22, "a": 0.22}
+    assert _columns([(-0.9, 0.0, "x"), (-0.9, 0.1, "y")], [-0.4, 0.0, 0.4]) == \
+        {"x": 0.0, "y": 0.4}  # (a short row: across the face, each to the nearest free column)
+
+
+def test_a_pusher_flickering_in_and_out_of_contact_does_not_hold_off_the_sidestep():
+    """The stuck watch counts from when the pushers were first strong enough at a box that
+    does not move; one of them losing its slot for a moment restarted it, for good."""
+    from world.pushing import SIDESTEP_AFTER, Pushing
+
+    sim = push_sim(2, mass_for(2))
+    pushing: Pushing = sim.controller.pushing
+    bx = sim.bodies.boxes["b1"]
+    group = list(sim.bodies.robots.values())
+    pushing.faces["b1"] = 0
+    row = [8.0, 6.0, 0.0, 0.0, 0.0]
+    t = 0.0
+    while t <= SIDESTEP_AFTER + 0.5 and "b1" not in pushing.sidestep:
+        for i, rb in enumerate(group):  # the second flickers: in contact every other tick
+            rb.pushing = i == 0 or int(t * 10) % 2 == 0
+        pushing._watch(bx, row, group, t)
+        t += 0.1
+    assert "b1" in pushing.sidestep
