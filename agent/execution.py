@@ -56,6 +56,8 @@ ITEM_CLEARANCE = 0.3
 # metres a pushed box's drop-off point keeps from its zone's edge (past its half size): pushed
 # to 6 cm from the edge, box-t7 stopped 7 cm short, 1 cm outside its zone, for good
 BOX_EDGE = 0.15
+PATH_MARGIN = 0.1  # metres a pushed box's way to its drop-off point keeps from other objects
+ZONE_CROWD = 1.0  # metres round a zone whose objects a box's way into it must pass
 CARRIER, RIDER = 0, 1  # role indices of a board task
 
 
@@ -246,9 +248,40 @@ class Controller:
 
         cands = [(x, y) for x in xs for y in ys]
         roomy = [p for p in cands if room(p) >= need]
+        box = self._object_pos() if t.type == "push" else None
+        if box is not None and roomy:
+            # A free point the box can get to: pushed through the boxes already at the zone's
+            # edge, box-t79 (50 robots) stuck there for 330 s, a coalition after another.
+            way = [p for p in roomy if self._box_can_reach(box, p)]
+            roomy = way or roomy
         if roomy:
             return min(roomy, key=lambda p: (distance(p, centre), p))
         return max(cands, key=lambda p: (room(p), -distance(p, centre)))
+
+    def _box_can_reach(self, box: Point, p: Point) -> bool:
+        """Can this task's box be pushed from `box` to `p` in a staircase (the world pushes
+        along one axis, then the other, either first) past what lies in and round its zone?
+        (Objects elsewhere are still to be moved, and the world goes round them.)"""
+        m = self.mission
+        rect = m.arena.zone(self.task.target).rect
+        own = max(m.box(self.task.object).size) / 2.0 + PATH_MARGIN
+        sizes = self._footprints()
+        near = [(q, own + sizes[oid]) for oid, q in self.objects.items()
+                if oid != self.task.object and oid in sizes
+                and rect.contains(q[0], q[1], -ZONE_CROWD)]
+        for corner in ((p[0], box[1]), (box[0], p[1])):
+            if all(_segment_gap(q, box, corner) >= r and _segment_gap(q, corner, p) >= r
+                   for q, r in near):
+                return True
+        return False
+
+    def _footprints(self) -> dict[str, float]:
+        """Object id -> half its width (a box's larger side; passing square boxes side by
+        side need that much; its half diagonal ruled out every point of a filled zone)."""
+        m = self.mission
+        out = {b.id: max(b.size) / 2.0 for b in m.boxes}
+        out.update({i.id: i.radius for i in m.items})
+        return out
 
     def _object_pos(self) -> Point | None:
         """Where the task's box or item is now (it may have been moved or dropped)."""
@@ -383,6 +416,14 @@ class Controller:
                     duration=duration)
         self.issued.append(c)
         return c
+
+
+def _segment_gap(q: Point, a: Point, b: Point) -> float:
+    """Distance from point q to the segment a-b."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = dx * dx + dy * dy
+    k = 0.0 if n <= 1e-12 else max(0.0, min(1.0, ((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / n))
+    return math.hypot(q[0] - a[0] - k * dx, q[1] - a[1] - k * dy)
 
 
 def _grid(lo: float, hi: float) -> list[float]:

@@ -152,3 +152,27 @@ def test_a_body_standing_still_short_of_its_approach_goal_is_sent_there_again():
     assert [(c.kind, c.x, c.y) for c in again] == [(c.kind, c.x, c.y) for c in first]
     assert ctl.on_body(Body(x=3.5, y=4.5, moving=True), 16.0) == []  # on its way again
     assert ctl.on_body(short, 17.0) == [] and ctl.on_body(short, 21.9) == []
+
+
+def test_a_pushed_box_goes_to_a_free_spot_it_can_get_to_not_behind_the_boxes_at_the_edge():
+    """box-t79 (50 robots) was sent to the free point nearest its zone's centre, behind the
+    boxes already lying along the zone's edge, and stuck against them for 330 s."""
+    from missions.model import Box, Rect, Task, Zone
+    from tests.world.builders import PUSHER, mission, role
+
+    zone = Rect(10.0, 4.0, 14.0, 7.0)
+    row = {f"w{i}": (10.4 + 0.7 * i, 6.4) for i in range(4)}  # along the north edge, to 12.8
+    boxes = [Box("b", (12.0, 12.0), (0.6, 0.6), 5.0, 0.5)] + \
+        [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in row.items()]
+    m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes, zones=[Zone("z", zone)],
+                size=(20.0, 14.0), tasks=[Task("p", "push", (role("push"),), object="b",
+                                                target="z")])
+    ctl = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0), **row})
+    x, y = ctl.drop_point()
+    assert zone.contains(x, y) and x > 13.1, (x, y)  # the open lane east of the row
+    far = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0)})
+    assert far.drop_point() == zone.center  # (with nothing in the way: the centre)
+    # With every free point behind the row, the centre-most one, as before.
+    walled = {**row, "w4": (13.2, 6.4), "w5": (13.7, 5.7), "w6": (13.7, 5.0)}
+    stuck = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0), **walled})
+    assert zone.contains(*stuck.drop_point())
