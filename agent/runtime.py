@@ -81,6 +81,16 @@ class RuntimeConfig:
     # loaded test suite a router restart once took one more than 3 s)
     rejoin_settle: float = 5.0
     answered_settle: float = 10.0  # ... and for a peer that answered our `get snapshot/*`
+    # A robot that saw the world's clock by this sim time was there when the mission began
+    # (subscribed before the world started: it holds everything said since). It makes its
+    # first decision at exactly this sim time, as every other such robot does, on the
+    # mission's own start state with the peers known (as every core of `muster sim` does at
+    # t = 0), and hears what its peers already did after that. Deciding each at its own start
+    # time (0.1-1.2 s, 30 robots) on what it had heard by then, the agents of one mission made
+    # different first plans: two leaders for one task, 51 of 80 auctions without an award,
+    # single tasks taken 20 s late. (Plans made at other instants differ too.)
+    fresh_start: float = 1.5
+    fresh_slack: float = 0.5  # sim s: later than fresh_start + this, it starts as a late joiner
 
 
 class AgentRuntime:
@@ -115,6 +125,7 @@ class AgentRuntime:
         self._subs: list[Subscription] = []
         self._wake_at = math.inf
         self._next_tick = 0.0
+        self._first_world: float | None = None  # the first world time we saw
         self._snapshot: Snapshot = core.snapshot()
         self._snapshot_version = -1
         self._snapshot_wall = 0.0
@@ -156,24 +167,36 @@ class AgentRuntime:
         return True
 
     def start(self) -> None:
-        """Rebuild beliefs from snapshots, start the core, feed what was held, answer
+        """Rebuild beliefs from snapshots (or, at a mission's beginning, decide on its start
+        state: see `RuntimeConfig.fresh_start`), start the core, feed what was held, answer
         snapshot queries."""
-        snaps = self._read_snapshots()
-        log.info("%s: %d snapshot(s) from %s", self.me, len(snaps),
-                 ", ".join(sorted(s.node for s in snaps)) or "nobody")
+        cfg = self.cfg
+        fresh = self._first_world is not None and self._first_world <= cfg.fresh_start
+        while fresh and self.now() < cfg.fresh_start and not self._stop:
+            self.bus.poll(timeout=cfg.max_poll)
+        fresh = fresh and self.now() <= cfg.fresh_start + cfg.fresh_slack
+        snaps = () if fresh else self._read_snapshots()
+        if fresh:
+            log.info("%s: decides at the mission's start (sim %g)", self.me, cfg.fresh_start)
+        else:
+            log.info("%s: %d snapshot(s) from %s", self.me, len(snaps),
+                     ", ".join(sorted(s.node for s in snaps)) or "nobody")
         held, self._held = self._held, []
         now = self.now()
         # The body starts from rest: whatever a previous incarnation of this robot commanded
         # (it was killed mid-task) is cancelled before the core decides anew.
         self.bus.publish(Command(robot=self.me, kind="stop"), sim_time=now)
         # Peers' liveliness first, as in the simulator: the first decision sees who is there.
-        self._batch = [make(now) for live, make in held if live]
-        self._batch.append(Start(now, snaps))
+        t0 = cfg.fresh_start if fresh else now
+        self._batch = [make(t0) for live, make in held if live]
+        self._batch.append(Start(t0, snaps))
+        self.started = True
+        if fresh:
+            self._flush()  # (what the peers did comes after: they decided on the same)
         objects = tuple(o for s in snaps if s.role == "world" for o in s.objects)
         if objects:  # where the boxes and items are now (moved ones arrive as world/objects)
             self._batch.append(WorldObjects(now, objects))
         self._batch += [make(now) for live, make in held if not live]
-        self.started = True
         self._flush()
         self._next_tick = now + self.cfg.tick_period
         self._refresh_snapshot(force=True)
@@ -226,6 +249,8 @@ class AgentRuntime:
         if not isinstance(bs, BodyState):
             return
         self.clock.observe(bs.time, bs.speed, self.wall())
+        if self._first_world is None:
+            self._first_world = bs.time
         if not self.started:
             return
         up = self.feed.update(bs.robot, self.now())

@@ -12,6 +12,7 @@ import itertools
 import pytest
 
 from agent.core import DecisionCore
+from agent.events import Publish
 from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
 from missions.loader import load_mission
 from protocol.memory_network import MemoryNetwork
@@ -250,3 +251,70 @@ def test_a_journal_replays_to_the_same_core_across_a_revival(net, tmp_path) -> N
     records = len(list(read_journal(path)))
     path.write_bytes(path.read_bytes()[:-3])
     assert len(list(read_journal(path))) == records - 1 > 0
+
+
+def first_decisions(net, order: list[str], fresh: float, tasks: tuple = (),
+                    agents: dict | None = None, mission=MISSION) -> dict[str, list]:
+    """Start a mission's agents one after another (each after the earlier ones have decided
+    and published) with the world's clock at `fresh`; what each core did first."""
+    world = net.bus("world", mission.id)
+    world.declare_queryable(world.keys.snapshot("world"), lambda k, p: [
+        Snapshot(node="world", role="world", time=fresh, tasks=tasks)])
+    world.declare_token()
+    if agents is None:
+        wall = ticking()
+        agents = {r.id: AgentRuntime(DecisionCore(mission, r.id), net.bus(r.id, mission.id),
+                                     RuntimeConfig(world_timeout=2.0), wall=wall)
+                  for r in mission.robots}
+    for rt in agents.values():
+        rt.setup()
+    def bodies(t: float) -> None:
+        for r in mission.robots:
+            world.publish(BodyState(time=t, speed=1.0, robot=RobotState(
+                id=r.id, x=r.pose[0], y=r.pose[1], theta=0.0, battery=100.0)), sim_time=t)
+
+    bodies(fresh)
+    for rt in agents.values():
+        assert rt.wait_world()
+    firsts: dict[str, list] = {}
+    for rid in order:
+        bodies(max(fresh, RuntimeConfig().fresh_start))  # (the world's clock goes on)
+        rt = agents[rid]
+        handle = rt.core.handle_many
+        rt.core.handle_many = lambda batch, rid=rid, handle=handle: firsts.setdefault(
+            rid, handle(batch))
+        rt.start()
+        rt.core.handle_many = handle
+        for other in agents.values():  # what it said reaches everybody (held by the others)
+            other.bus.poll()
+    return firsts
+
+
+def test_at_a_mission_s_start_every_agent_makes_the_plan_its_peers_made_whoever_went_first():
+    """Deciding at its own start time on what it had heard, each of 30 agents made another
+    first plan (two leaders for one task, 51 of 80 auctions without an award)."""
+    def said(firsts: dict[str, list]) -> dict[str, list]:  # (their times differ a little)
+        return {rid: [(type(a.body).__name__, getattr(a.body, "task", ""),
+                       getattr(a.body, "auction_id", ""), getattr(a.body, "members", ()))
+                      for a in acts if isinstance(a, Publish)] for rid, acts in firsts.items()}
+
+    from missions.generate import random_mission
+
+    m = random_mission(12, 6, seed=1)  # (4 of its 6 agents decided otherwise, started last)
+    ids = [r.id for r in m.robots]
+    forward = said(first_decisions(MemoryNetwork(seed=1), ids, fresh=0.3, mission=m))
+    backward = said(first_decisions(MemoryNetwork(seed=1), ids[::-1], fresh=0.3, mission=m))
+    assert forward == backward  # the same first actions, whoever started first
+    assert sum(1 for acts in forward.values()
+               if any(k in ("Award", "Auction", "Intent") for k, *_ in acts)) >= 2
+
+
+def test_a_robot_that_joins_a_mission_under_way_starts_from_the_snapshots():
+    achieved = (TaskBelief(task="carry-can", state="achieved", start=1.0, end=4.0),)
+    for fresh, knows in ((RuntimeConfig().fresh_start + 1.0, True), (0.3, False)):
+        net = MemoryNetwork(seed=1)
+        agents = make_agents(net, ticking())
+        first_decisions(net, ["r1"], fresh=fresh, tasks=achieved, agents=agents)
+        core = agents["r1"].core
+        # (a fresh start asks nobody: all that happened since is in what it held)
+        assert core.b.tasks["carry-can"].achieved is knows

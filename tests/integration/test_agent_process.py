@@ -52,7 +52,8 @@ def test_agent_waits_for_the_world_then_runs_and_exits_cleanly(procs, router, tm
     finally:
         obs.close()
     log = (tmp_path / "r1.log").read_text()
-    assert "snapshot(s) from world" in log and "robot r2 joined" in log
+    # (the world came up after the agents: they decide on the mission's start, no snapshots)
+    assert "decides at the mission's start" in log and "robot r2 joined" in log
 
 
 def test_agent_without_a_world_gives_up_with_a_sentence(procs, router, tmp_path):
