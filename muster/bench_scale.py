@@ -207,8 +207,8 @@ def register(bench_app: typer.Typer) -> None:
         """Real runs at growing fleet sizes: achievement, invariants, makespan against
         `muster sim`, allocation latency, death detection, traffic, memory (PSS), CPU.
 
-        Takes minutes per size (a 30-robot run about 5 min, 100 robots far longer); each size
-        says what it runs as it starts. Example:
+        Takes about a minute per size up to 30 robots on 2 cores, 2-7 min at 50, far longer at
+        100; each size says what it runs, and its wall-time bound, as it starts. Example:
 
             muster bench scale --robots 10,30 --json scale.json
         """
