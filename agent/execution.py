@@ -252,36 +252,26 @@ class Controller:
         if box is not None and roomy:
             # A free point the box can get to: pushed through the boxes already at the zone's
             # edge, box-t79 (50 robots) stuck there for 330 s, a coalition after another.
-            way = [p for p in roomy if self._box_can_reach(box, p)]
+            crowd = self._crowd()
+            way = [p for p in roomy if _box_can_reach(box, p, crowd)]
             roomy = way or roomy
         if roomy:
             return min(roomy, key=lambda p: (distance(p, centre), p))
         return max(cands, key=lambda p: (room(p), -distance(p, centre)))
 
-    def _box_can_reach(self, box: Point, p: Point) -> bool:
-        """Can this task's box be pushed from `box` to `p` in a staircase (the world pushes
-        along one axis, then the other, either first) past what lies in and round its zone?
-        (Objects elsewhere are still to be moved, and the world goes round them.)"""
+    def _crowd(self) -> list[tuple[Point, float]]:
+        """What lies in and round this push's zone, each with how far its centre must stay
+        from the box's (objects elsewhere are still to be moved, and the world goes round
+        them). Half widths, a box's larger side: passing square boxes side by side need that
+        much, and their half diagonals ruled out every point of a filled zone."""
         m = self.mission
         rect = m.arena.zone(self.task.target).rect
         own = max(m.box(self.task.object).size) / 2.0 + PATH_MARGIN
-        sizes = self._footprints()
-        near = [(q, own + sizes[oid]) for oid, q in self.objects.items()
+        sizes = {b.id: max(b.size) / 2.0 for b in m.boxes}
+        sizes.update({i.id: i.radius for i in m.items})
+        return [(q, own + sizes[oid]) for oid, q in self.objects.items()
                 if oid != self.task.object and oid in sizes
                 and rect.contains(q[0], q[1], -ZONE_CROWD)]
-        for corner in ((p[0], box[1]), (box[0], p[1])):
-            if all(_segment_gap(q, box, corner) >= r and _segment_gap(q, corner, p) >= r
-                   for q, r in near):
-                return True
-        return False
-
-    def _footprints(self) -> dict[str, float]:
-        """Object id -> half its width (a box's larger side; passing square boxes side by
-        side need that much; its half diagonal ruled out every point of a filled zone)."""
-        m = self.mission
-        out = {b.id: max(b.size) / 2.0 for b in m.boxes}
-        out.update({i.id: i.radius for i in m.items})
-        return out
 
     def _object_pos(self) -> Point | None:
         """Where the task's box or item is now (it may have been moved or dropped)."""
@@ -416,6 +406,16 @@ class Controller:
                     duration=duration)
         self.issued.append(c)
         return c
+
+
+def _box_can_reach(box: Point, p: Point, crowd: list[tuple[Point, float]]) -> bool:
+    """Can a box be pushed from `box` to `p` in a staircase (the world pushes along one axis,
+    then the other, either first) keeping clear of the crowd (`Controller._crowd`)?"""
+    for corner in ((p[0], box[1]), (box[0], p[1])):
+        if all(_segment_gap(q, box, corner) >= r and _segment_gap(q, corner, p) >= r
+               for q, r in crowd):
+            return True
+    return False
 
 
 def _segment_gap(q: Point, a: Point, b: Point) -> float:

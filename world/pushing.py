@@ -118,8 +118,7 @@ class Pushing:
         if last is None or math.hypot(row[0] - last[0], row[1] - last[1]) > STUCK_STEP \
                 or force <= 0.0 or whole <= ff or len(group) != last[3]:
             # (too heavy for them is no obstacle; a newcomer needs its time to get there)
-            self.moved[bx.id] = (row[0], row[1], t, len(group), math.inf)
-            last = self.moved[bx.id]
+            last = (row[0], row[1], t, len(group), math.inf)
         # The pushers' time counts from when they were first strong enough at the box, and a
         # moment out of contact does not restart it: a pusher that kept losing its slot and
         # finding it again reset this watch for 60 s, and the box never sidestepped.
