@@ -36,6 +36,7 @@ SIDESTEP_TIME = 6.0
 SIDESTEP_WAY = 1.0
 STUCK_STEP = 0.05
 BOX_MARGIN = 0.1  # m kept between a pushed box and the other boxes in its way
+WALL_KEEP = 2.0  # pusher radii (plus 0.1 m) kept between a box and a wall its goal is not at
 
 Follow = Callable[[RobotBody, Point, float], tuple[float, float]]
 
@@ -80,7 +81,8 @@ class Pushing:
             sign = 1.0 if k < 2 else -1.0
             dx, dy = (ca * sign, sa * sign) if axis_x else (-sa * sign, ca * sign)
             h, w = (hw, hh) if axis_x else (hh, hw)
-            way = min(sign * comps[k % 2], self._room(bpx, bpy, dx, dy, math.hypot(hw, hh)))
+            way = min(sign * comps[k % 2], self._room(bpx, bpy, dx, dy, math.hypot(hw, hh),
+                                                      WALL_KEEP * radius + 0.1, goal))
             faces.append((way, k, dx, dy, h, w))
         usable = [f for f in faces if self._reachable(bpx, bpy, f, radius)]
         side = self.sidestep.get(bx.id)
@@ -184,16 +186,28 @@ class Pushing:
                 room = min(room, max(0.0, along - math.sqrt(reach * reach - perp * perp)))
         return room
 
-    def _room(self, x: float, y: float, dx: float, dy: float, extent: float) -> float:
+    def _room(self, x: float, y: float, dx: float, dy: float, extent: float,
+              keep: float = 0.0, goal: Point | None = None) -> float:
         """How far the box can travel along (dx, dy) before it meets a wall (a rotated box
-        pushed along its own axis may head for a wall short of the goal's projection)."""
+        pushed along its own axis may head for a wall short of the goal's projection).
+
+        With `keep`, a box not yet that close to a wall (beyond its extent) stops `keep` away
+        from it, unless its goal lies that close: between the box and a wall nearer than a
+        pusher's width nobody can get behind that side, so it could never be pushed away from
+        the wall again. A box pushed on a face turned 15 degrees drifted into the wall it ran
+        along and stayed there for good (box-t4, 30 robots: 500 s, four coalitions)."""
         planner = next(iter(self.planners.values()))
         room = math.inf
-        for p, d, hi in ((x, dx, planner.width), (y, dy, planner.height)):
+        for i, (p, d, hi) in enumerate(((x, dx, planner.width), (y, dy, planner.height))):
+            g = None if goal is None else goal[i]
             if d > 1e-9:
-                room = min(room, (hi - extent - p) / d)
+                far = extent + keep if keep > 0.0 and p <= hi - extent - keep \
+                    and (g is None or g <= hi - extent - keep) else extent
+                room = min(room, (hi - far - p) / d)
             elif d < -1e-9:
-                room = min(room, (extent - p) / d)
+                near = extent + keep if keep > 0.0 and p >= extent + keep \
+                    and (g is None or g >= extent + keep) else extent
+                room = min(room, (near - p) / d)
         return max(room, 0.0)
 
     def _reachable(self, bpx: float, bpy: float, f: tuple, radius: float) -> bool:

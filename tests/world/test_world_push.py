@@ -250,3 +250,39 @@ def test_a_pusher_flickering_in_and_out_of_contact_does_not_hold_off_the_sideste
         pushing._watch(bx, row, group, t)
         t += 0.1
     assert "b1" in pushing.sidestep
+
+
+def test_a_box_pushed_along_a_wall_on_a_turned_face_is_not_driven_into_the_wall():
+    """box-t4 (30 robots): a box turned by 15 degrees, pushed west on its east face, travels
+    15 degrees north of west; it ran along the north wall until it touched it, and then nobody
+    could get behind its north face to push it south: four coalitions in turn gave it up, 500 s.
+    A box is now kept a pusher's width from a wall its goal is not at. That run's geometry."""
+    from missions.model import RobotType
+
+    def kind(name: str, force: float, radius: float, speed: float) -> RobotType:
+        return RobotType(name, {"push": 1.0}, speed=speed, force=force, radius=radius,
+                         mass=10.0)
+
+    robots = [("r7", kind("gripper", 25.0, 0.25, 0.8), (9.211, 17.962)),
+              ("r20", kind("pusher", 30.0, 0.3, 0.6), (9.441, 18.575)),
+              ("r27", kind("scout", 15.0, 0.2, 1.0), (9.765, 18.548))]
+    boxes = [Box("b1", (8.793, 18.472), size=(0.6, 0.6), mass=7.34, friction=0.5),
+             Box("b2", (6.99, 13.99), size=(0.6, 0.6), mass=7.34, friction=0.5),
+             Box("b3", (4.96, 15.55), size=(0.6, 0.6), mass=2.45, friction=0.5)]
+    m = mission(robots, boxes=boxes, zones=[Zone("west", Rect(0.0, 8.393, 2.411, 11.607))],
+                size=(20.0, 20.0),
+                tasks=[Task("p1", "push", (role("push", count=3),), object="b1", target="west")])
+    sim = WorldSim(m, seed=0)
+    sim.bodies.boxes["b1"].body.angle = -0.262
+    for rid, _, _ in robots:
+        assert sim.apply(Command(robot=rid, kind="push", task="p1", target="b1",
+                                 x=0.5055, y=10.0))
+    highest = 0.0
+
+    def watch(s: WorldSim) -> bool:
+        nonlocal highest
+        highest = max(highest, box_xy(s)[1])
+        return s.tasks.achieved("p1")
+
+    assert sim.run_until(watch, timeout=150.0), box_xy(sim)
+    assert highest < 20.0 - 0.42 - 0.5, highest  # (its bounding circle, a pusher's width)
