@@ -104,10 +104,25 @@ class Observer:
             return
         if node in self.alive:
             gone = [c for c in self._live() if c.members == {node} and c.executing]
+            held = {c.auction_id: c.task for c in self._live() if node in c.members}
             self._emit(t, "robot_dead", robot=node, **extra)
             for c in gone:  # its last member died while working on it
                 self._emit(t, "task_interrupted", task=c.task, auction_id=c.auction_id,
                            robots=[node], reason="coalition lost its last member")
+            self._reassigned_already(t, held)
+
+    def _reassigned_already(self, t: float, held: dict[str, str]) -> None:
+        """Tasks this death freed that another coalition took before we saw the death: the
+        robots heard the closed connection before this observer (a busy monitor is served
+        last), so the award came first, and no later award would count it."""
+        for task in sorted(set(held.values())):
+            if task not in self.freed or task in self.achieved:
+                continue
+            other = next((c for c in self._current(task)
+                          if c.members and c.auction_id not in held), None)
+            if other is not None:
+                self._emit(t, "reassigned", task=task, auction_id=other.auction_id,
+                           robots=sorted(other.members), freed_at=self.freed[task])
 
     def killed(self, t: float, robot: str) -> None:
         """A fault was injected (SIGKILL, sim kill): recorded before its death is observed."""

@@ -373,3 +373,18 @@ def test_boxes_and_items_are_logged_as_they_move_turn_and_change_hands():
     assert recs == [(0.0, 1.0, 0.0, ""), (2.0, 1.5, 0.0, ""), (3.0, 2.0, 0.5, ""),
                     (3.1, 2.0, 0.5, "r2")]
     assert obs.objects["box"] == (3.1, 2.0, 1.0, 0.5, "r2")
+
+
+def test_a_task_taken_over_before_the_death_was_seen_counts_as_reassigned():
+    """The spare robot heard the kill first and took the post; the monitor, served last on a
+    busy machine, saw its award before the death (relay, 6 robots, two kills)."""
+    s, w = fresh()
+    s.on_message(w.env("r2", award("look", "l1", "r2"), 1.0), W0 + 1)
+    s.on_message(w.env("r3", award("look", "l2", "r3"), 2.1), W0 + 2.1)
+    assert s.observer.reallocations == 0
+    s.on_liveliness("r2", False, W0 + 2.2)
+    s.tick(W0 + 2.2 + LOSS_GRACE)
+    again = [e for e in s.log.events if e["kind"] == "reassigned"]
+    assert [(e["task"], e["auction_id"], e["robots"]) for e in again] == [("look", "l2", ["r3"])]
+    assert s.observer.reallocations == 1 and "look" not in s.observer.freed
+    assert check(s.log.events, smoke()) == []
