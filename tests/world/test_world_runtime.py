@@ -13,6 +13,7 @@ from protocol.messages import Command, Fault, Snapshot, TaskEvent, WorldState
 from tests.world.builders import PUSHER, mission, role
 from world import WorldSim
 from world.runtime import STATE_PERIOD, STATE_WALL_PERIOD, WorldRuntime
+from world.telemetry import POSE_PERIOD
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -213,6 +214,6 @@ def test_bodies_keep_their_rate_when_world_state_is_bounded_in_wall_time():
     rt.run_until(5.0)
     net.flush()
     mon.poll()
-    # At x10, world/state every 1 sim s (0.1 wall s); r1's moving body every 0.1 sim s.
+    # At x10, world/state every 1 sim s (0.1 wall s); r1's moving body every POSE_PERIOD sim s.
     assert len(got["state"]) <= 5.0 / (STATE_WALL_PERIOD * 10.0) + 2
-    assert len(bodies) >= 30
+    assert len(bodies) >= round(5.0 / POSE_PERIOD) - 1
