@@ -38,7 +38,8 @@ from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
 from protocol.keys import WORLD_NODE
-from protocol.messages import BodyState, Command, Envelope, ObjectsMoved, Snapshot, TaskEvent
+from protocol.messages import (BodyState, Command, Envelope, ObjectState, ObjectsMoved, Snapshot,
+                               TaskEvent)
 
 from .bodyfeed import BodyFeed
 from .clock import WorldClock
@@ -121,6 +122,9 @@ class AgentRuntime:
         # Events that arrived before the start: (liveliness?, event for a given now).
         self._held: list[tuple[bool, Callable[[float], Event]]] = []
         self._batch: list[Event] = []  # events of the current loop turn
+        # Moved objects not yet fed: they go to the core in front of the next batch with
+        # something else in it (see _flush).
+        self._moved: dict[str, ObjectState] = {}
         self._listening: dict[tuple[str, str], Subscription] = {}  # (family, task)
         self._subs: list[Subscription] = []
         self._wake_at = math.inf
@@ -259,8 +263,9 @@ class AgentRuntime:
 
     def _on_objects(self, key: str, env: Envelope) -> None:
         # Before the start the world's snapshot, read later, tells where everything is.
-        if self.started and isinstance(env.body, ObjectsMoved) and env.body.objects:
-            self._batch.append(WorldObjects(self.now(), env.body.objects))
+        if self.started and isinstance(env.body, ObjectsMoved):
+            for o in env.body.objects:
+                self._moved[o.id] = o
 
     def _on_message(self, key: str, env: Envelope) -> None:
         if env.sender == self.me:
@@ -374,6 +379,12 @@ class AgentRuntime:
         if not self._batch:
             return
         batch, self._batch = self._batch, []
+        if self._moved:
+            # Objects matter to the core only where a controller chooses a drop point, in a
+            # decision some other event brings: fed alone (every world second, to every
+            # agent) they were a fifth of the decisions an agent made at 30 robots.
+            batch.insert(0, WorldObjects(batch[0].now, tuple(self._moved.values())))
+            self._moved = {}
         for ev in batch:
             self.fed[type(ev).__name__] += 1
         if self.journal is not None:

@@ -318,3 +318,33 @@ def test_a_robot_that_joins_a_mission_under_way_starts_from_the_snapshots():
         core = agents["r1"].core
         # (a fresh start asks nobody: all that happened since is in what it held)
         assert core.b.tasks["carry-can"].achieved is knows
+
+
+def test_moved_objects_wait_for_the_next_batch_and_come_first_in_it(net) -> None:
+    """Objects only matter where a controller chooses its drop point, in a decision another
+    event brings: fed alone they cost every agent a decision per world second."""
+    from protocol.messages import ObjectState, ObjectsMoved
+
+    world, agents = started_agents(net)
+    r1 = agents["r1"]
+    for _ in range(5):  # what the start brought
+        r1.step()
+    box = MISSION.boxes[0]
+    fed: list[list] = []
+    real = r1.core.handle_many
+    r1.core.handle_many = lambda batch: fed.append(list(batch)) or real(batch)
+    for k in range(3):
+        world.publish(ObjectsMoved(time=5.0, objects=(
+            ObjectState(id=box.id, x=box.pos[0] + 0.5 * (k + 1), y=box.pos[1]),)), sim_time=5.0)
+        r1.step()
+    kinds = [[type(e).__name__ for e in batch] for batch in fed]
+    assert ["WorldObjects"] not in kinds
+    agents["r2"].bus.publish(Status(robot="r2", x=1.0, y=1.0, theta=0.0, battery=50.0,
+                                    state="idle"),
+                             sim_time=5.1)
+    r1.step()
+    kinds = [[type(e).__name__ for e in batch] for batch in fed]
+    with_objects = [k for k in kinds if "WorldObjects" in k]
+    assert with_objects == [with_objects[0]] and with_objects[0][0] == "WorldObjects"
+    assert len(with_objects[0]) > 1 and r1.core.b.objects[box.id] == (box.pos[0] + 1.5,
+                                                                        box.pos[1])
