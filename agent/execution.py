@@ -58,6 +58,14 @@ ITEM_CLEARANCE = 0.3
 BOX_EDGE = 0.15
 PATH_MARGIN = 0.1  # metres a pushed box's way to its drop-off point keeps from other objects
 ZONE_CROWD = 1.0  # metres round a zone whose objects a box's way into it must pass
+# A pushed box that moved less than RETARGET_MOVED in RETARGET_AFTER sim s is sent to the zone's
+# free point chosen anew when that is RETARGET_SHIFT or more from its goal: the point chosen at
+# the push's start, 120 s earlier, was taken when the box came (box-t31, 30 robots: it stood
+# 0.1 m short of its zone, the way to that point barred by a box, for 140 s until its pusher
+# gave up; sent to the free point then, it was in within 13 s).
+RETARGET_AFTER = 10.0
+RETARGET_MOVED = 0.1
+RETARGET_SHIFT = 0.3
 CARRIER, RIDER = 0, 1  # role indices of a board task
 
 
@@ -100,6 +108,9 @@ class Controller:
     issued: list[Command] = field(default_factory=list)
     _drop_at: Point | None = None  # the carry's drop-off point, chosen when it is first needed
     _still_since: float = -1.0  # approaching: since when the body stands still short of it
+    _push_goal: Point | None = None  # push: where the box was last sent ...
+    _push_mark: Point | None = None  # ... where it lay at the last look (RETARGET_AFTER) ...
+    _look_at: float = -1.0  # ... and when to look next (-1: not pushing)
 
     # ---------------------------------------------------------------- public
     def begin(self, body: Body) -> list[Command]:
@@ -126,7 +137,7 @@ class Controller:
                 return [self._cmd("goto", x=self.goal[0], y=self.goal[1])]
             return []
         if self.phase == "work":
-            return self._advance(body, now)
+            return self._advance(body, now) + self._retarget(now)
         return []
 
     def on_world(self, ev: TaskEvent, body: Body, now: float) -> list[Command]:
@@ -140,6 +151,26 @@ class Controller:
 
     def on_tick(self, body: Body, now: float) -> list[Command]:
         return self._advance(body, now) if self.phase == "work" else []
+
+    def _retarget(self, now: float) -> list[Command]:
+        """A push whose box has not moved since the last look goes to the zone's free point
+        as it is now, if that moved (RETARGET_AFTER). Looked at as body updates come (every
+        0.5 sim s at least from a real world), not on a timer of its own: a decision more,
+        even one that changes nothing, can change the next plan."""
+        steps = self._steps()
+        if not (self.step < len(steps) and steps[self.step][0] == "push"
+                and 0.0 <= self._look_at <= now):
+            return []
+        self._look_at = now + RETARGET_AFTER
+        box, mark = self._object_pos(), self._push_mark
+        self._push_mark = box
+        if box is None or mark is None or distance(box, mark) >= RETARGET_MOVED:
+            return []
+        end = self.drop_point()
+        if self._push_goal is not None and distance(end, self._push_goal) < RETARGET_SHIFT:
+            return []
+        self._push_goal = end
+        return [self._cmd("push", target=self.task.object, x=end[0], y=end[1])]
 
     def start(self, body: Body, now: float) -> list[Command]:
         """The synchronised start: every member is ready."""
@@ -349,6 +380,8 @@ class Controller:
             return [self._cmd("release", target=t.object)]
         if kind == "push":
             end = self.drop_point() if t.target else m.task_end(t)
+            self._push_goal, self._push_mark = end, self._object_pos()
+            self._look_at = now + RETARGET_AFTER if t.target and not m.zero_travel else -1.0
             return [self._cmd("push", target=t.object, x=end[0], y=end[1])]
         if kind == "dock":
             c = m.task_start(t)

@@ -141,6 +141,9 @@ class SimWorld:
         body = self.bodies.get(cmd.robot)
         if body is None or not body.alive or body.stopped:
             return
+        if cmd.kind == "push" and body.kind == "push" and body.work == cmd.task \
+                and not body.moving:
+            return  # a new goal for the box it pushes: this world pushes to the task's end
         self._halt(body)
         body.token += 1
         body.kind = cmd.kind

@@ -176,3 +176,30 @@ def test_a_pushed_box_goes_to_a_free_spot_it_can_get_to_not_behind_the_boxes_at_
     walled = {**row, "w4": (13.2, 6.4), "w5": (13.7, 5.7), "w6": (13.7, 5.0)}
     stuck = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0), **walled})
     assert zone.contains(*stuck.drop_point())
+
+
+def test_a_pushed_box_that_stopped_short_goes_to_the_zone_s_free_point_as_it_is_now():
+    """box-t31 (30 robots): its drop-off point, chosen when the push began, was taken by the
+    time the box came; the box stood 0.1 m short of its zone, the way barred, for 140 s."""
+    from agent.execution import RETARGET_AFTER
+    from missions.model import Box, Rect, Task, Zone
+    from tests.world.builders import PUSHER, mission, role
+
+    zone = Rect(10.0, 4.0, 14.0, 7.0)
+    m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=[Box("b", (8.0, 5.5), (0.6, 0.6), 5.0, 0.5)],
+                zones=[Zone("z", zone)], size=(20.0, 14.0),
+                tasks=[Task("p", "push", (role("push"),), object="b", target="z")])
+    objects = {"b": (8.0, 5.5)}
+    ctl = Controller(m, "r1", m.tasks[0], objects=objects)
+    ctl.phase = "ready"
+    first = ctl.start(Body(x=7.4, y=5.5), 20.0)
+    assert [(c.kind, c.x, c.y) for c in first] == [("push", *zone.center)]
+    assert ctl.wake_at is None  # (looked at as body updates come: no wake-up of its own)
+    objects["b"] = (9.0, 5.5)  # on its way: nothing new
+    assert ctl.on_body(Body(x=8.4, y=5.5), 20.0 + RETARGET_AFTER) == []
+    objects["other"] = zone.center  # another box came to lie on its goal meanwhile
+    assert ctl.on_body(Body(x=8.4, y=5.5), 35.0) == []  # (not yet time to look)
+    again = ctl.on_body(Body(x=8.4, y=5.5), 40.0)  # stood still since 30
+    assert [c.kind for c in again] == ["push"] and math.dist((again[0].x, again[0].y),
+                                                            zone.center) >= 0.75
+    assert ctl.on_body(Body(x=8.4, y=5.5), 50.0) == []  # the same free point: not sent again

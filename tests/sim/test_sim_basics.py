@@ -71,3 +71,32 @@ def test_the_collector_runs_less_often_during_a_run_and_as_before_after(monkeypa
     assert r.achieved
     assert seen and all(t[0] == engine.GC_GEN0_THRESHOLD for t in seen)
     assert gc.get_threshold() == before
+
+
+def test_a_push_sent_again_with_a_new_goal_does_not_stop_the_box():
+    """The push controller re-targets a box that stood still; this world pushes every box to
+    its task's end anyway, and stopping and restarting it told every core the box moved (the
+    decisions that followed changed a makespan by 11 %)."""
+    from missions.model import Box, Rect, Task, Zone
+    from muster.sim.world import SimWorld
+    from protocol.messages import Command
+    from tests.world.builders import PUSHER, mission, role
+
+    m = mission([("r1", PUSHER, (7.4, 5.5))], boxes=[Box("b", (8.0, 5.5), (0.6, 0.6), 1.0, 0.5)],
+                zones=[Zone("z", Rect(10.0, 4.0, 14.0, 7.0))], size=(20.0, 14.0),
+                tasks=[Task("p", "push", (role("push"),), object="b", target="z")])
+
+    def achieved_at(again: bool) -> float:
+        w = SimWorld(m)
+        w.apply(Command(robot="r1", kind="push", task="p", target="b", x=12.0, y=5.5))
+        if again:
+            w.advance(1.0)
+            w.drain(), w.drain_objects()
+            w.apply(Command(robot="r1", kind="push", task="p", target="b", x=12.5, y=6.0))
+            assert w.drain() == ([], []) and w.drain_objects() == []  # no news for anyone
+        while not w.tasks["p"].achieved and w.next_time() is not None:
+            w.advance(w.next_time())
+        assert w.tasks["p"].achieved
+        return w.now
+
+    assert achieved_at(True) == achieved_at(False)
