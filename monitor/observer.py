@@ -64,6 +64,9 @@ class Observer:
     started: bool = False  # run_start is in the log
     # Leaves that overtook their coalition's award (the network reorders): replayed after it.
     early_leaves: dict[str, list[tuple[str, Leave]]] = field(default_factory=dict)
+    # task -> robots the world last said work on it (started, progress, achieved): a world
+    # event that overtook the award it followed (another key, another pump) still starts it.
+    working: dict[str, frozenset[str]] = field(default_factory=dict)
 
     # ---------------------------------------------------------------- inputs
     def on_message(self, t: float, sender: str, body: Body) -> None:
@@ -201,6 +204,12 @@ class Observer:
             aid = grown.auction_id if grown is not None else aw.coalition or aw.auction_id
             self._emit(t, "reassigned", task=aw.task, auction_id=aid, robots=sorted(members),
                        freed_at=self.freed[aw.task])
+        working = self.working.get(aw.task)
+        c = self.coalitions.get(grown.auction_id if grown is not None else aw.auction_id)
+        if working and c is not None and not c.executing and not c.closed \
+                and c.members & working:
+            self._emit(t, "task_started", task=aw.task, auction_id=c.auction_id,
+                       robots=sorted(c.members))
         for early_sender, lv in self.early_leaves.pop(aw.coalition or aw.auction_id, []):
             self._leave(t, early_sender, lv)
 
@@ -232,6 +241,7 @@ class Observer:
     def _task_event(self, t: float, ev: TaskEvent) -> None:
         working = set(ev.robots)
         if ev.state in ("started", "progress", "achieved"):
+            self.working[ev.task] = frozenset(working)
             for c in self._current(ev.task):
                 if not c.executing and (c.members & working or not working):
                     self._emit(t, "task_started", task=ev.task, auction_id=c.auction_id,

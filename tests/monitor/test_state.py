@@ -388,3 +388,20 @@ def test_a_task_taken_over_before_the_death_was_seen_counts_as_reassigned():
     assert [(e["task"], e["auction_id"], e["robots"]) for e in again] == [("look", "l2", ["r3"])]
     assert s.observer.reallocations == 1 and "look" not in s.observer.freed
     assert check(s.log.events, smoke()) == []
+
+
+def test_a_world_start_that_overtook_its_award_still_starts_the_coalition():
+    """The world's `started` and the award travel on different keys (different pumps): under
+    load the world's event came first, and the coalition was never logged as started."""
+    s, w = fresh()
+    s.on_message(w.env("world", task_event("look", "started", "r1", progress=0.1), 7.0), W0 + 7)
+    s.on_message(w.env("r1", award("look", "look.r1.2", "r1"), 6.0), W0 + 7.1)
+    started = [e for e in s.log.events if e["kind"] == "task_started"]
+    assert [(e["task"], e["auction_id"]) for e in started] == [("look", "look.r1.2")]
+    s.on_message(w.env("world", task_event("look", "progress", "r1", progress=0.5), 8.0), W0 + 8)
+    assert len([e for e in s.log.events if e["kind"] == "task_started"]) == 1  # once
+    # a coalition formed after its predecessor's robots left is not started by their news
+    s.on_message(w.env("world", task_event("carry-can", "started", "r2"), 9.0), W0 + 9)
+    s.on_message(w.env("r3", award("carry-can", "c.r3.1", "r3"), 9.5), W0 + 9.5)
+    assert not [e for e in s.log.events if e["kind"] == "task_started"
+                and e["task"] == "carry-can"]
