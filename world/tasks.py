@@ -2,8 +2,11 @@
 
 The world's view of a task is a small state machine, kept here as data. Each transition publishes
 one `TaskEvent` whose state is the table's value; `achieved` is terminal, so it is published
-exactly once. Between transitions an `active` task publishes `progress` on meaningful change
-(progress moved, the set of robots working on it changed), at most PROGRESS_HZ times per second.
+exactly once. Between transitions an `active` task publishes `progress` when the set of robots
+working on it changed (at most ROBOTS_HZ times per sim second) or its progress moved by
+PROGRESS_STEP (at most once per PROGRESS_PERIOD). Every agent hears every task's events, and
+only the members of a task read its progress (their stall watch): at 30 robots task events were
+a third of what each agent received, most of them progress.
 The per-type physics (what "done", "working", "blocked" mean) lives in `world.task_physics`.
 """
 
@@ -33,8 +36,9 @@ TRANSITIONS: dict[tuple[str, str], str] = {
     ("blocked", "achieved"): "achieved",
     ("interrupted", "achieved"): "achieved",
 }
-PROGRESS_HZ = 2.0
-PROGRESS_STEP = 0.05  # a change of progress this large is worth an event
+ROBOTS_HZ = 2.0
+PROGRESS_PERIOD = 1.0  # sim s
+PROGRESS_STEP = 0.1  # a change of progress this large is worth an event
 
 
 @dataclass(eq=False, slots=True)
@@ -114,8 +118,10 @@ class TaskBook:
             self._move(tid, e, to, r, robots, t)
         elif to == "blocked" and r.blocked != e.reqno:
             self._emit(tid, e, "blocked", r, robots, t)
-        elif to == "active" and t - e.last_emit >= 1.0 / PROGRESS_HZ and (
-                abs(r.progress - e.progress) >= PROGRESS_STEP or robots != e.robots):
+        elif to == "active" and (
+                (robots != e.robots and t - e.last_emit >= 1.0 / ROBOTS_HZ)
+                or (abs(r.progress - e.progress) >= PROGRESS_STEP
+                    and t - e.last_emit >= PROGRESS_PERIOD)):
             self._emit(tid, e, "progress", r, robots, t)
 
     def _move(self, tid: str, e: _Entry, to: str, r: Reading, robots: tuple[str, ...],

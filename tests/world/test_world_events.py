@@ -9,7 +9,7 @@ from protocol.messages import Command
 from tests.world.builders import GRIPPER, mission, role
 from tests.world.scenario import all_types_mission, run_script
 from world import WorldSim
-from world.tasks import TRANSITIONS
+from world.tasks import PROGRESS_PERIOD, PROGRESS_STEP, ROBOTS_HZ, TRANSITIONS
 
 
 def test_every_task_type_is_achieved_exactly_once():
@@ -31,14 +31,24 @@ def test_every_task_type_is_achieved_exactly_once():
 
 
 def test_progress_events_are_rate_limited():
+    """Progress alone: a step of PROGRESS_STEP at most once per PROGRESS_PERIOD; a change of
+    the robots working at most ROBOTS_HZ times per second (every agent hears every task)."""
     sim = WorldSim(all_types_mission(), seed=7)
-    events = run_script(sim)
+    timed = []
+    drain = sim.drain_task_events
+    sim.drain_task_events = lambda: [timed.append((sim.time, e)) or e for e in drain()]
+    run_script(sim)
     for tid in ("push", "carry"):
-        times = []
-        for e in events:
-            if e.task == tid and e.state == "progress":
-                times.append(e)
-        assert len(times) < 60  # a few Hz at most over a run of about a minute
+        mine = [(t, e) for t, e in timed if e.task == tid]
+        assert any(e.state == "progress" for _, e in mine)
+        for (t0, a), (t1, b) in zip(mine, mine[1:]):
+            if b.state != "progress":
+                continue
+            if b.robots == a.robots:
+                assert t1 - t0 >= PROGRESS_PERIOD - 1e-6 and b.progress - a.progress >= \
+                    PROGRESS_STEP - 1e-9, (tid, t0, t1, a, b)
+            else:
+                assert t1 - t0 >= 1.0 / ROBOTS_HZ - 1e-6, (tid, t0, t1)
 
 
 def test_delivery_before_its_dependency_counts_only_once_the_dependency_is_done():
