@@ -66,6 +66,7 @@ ZONE_CROWD = 1.0  # metres round a zone whose objects a box's way into it must p
 RETARGET_AFTER = 10.0
 RETARGET_MOVED = 0.1
 RETARGET_SHIFT = 0.3
+REDROP_NEARER = 0.1  # m: a carrier this much nearer its drop-off point is getting there
 CARRIER, RIDER = 0, 1  # role indices of a board task
 
 
@@ -108,6 +109,7 @@ class Controller:
     issued: list[Command] = field(default_factory=list)
     _drop_at: Point | None = None  # the carry's drop-off point, chosen when it is first needed
     _still_since: float = -1.0  # approaching: since when the body stands still short of it
+    _nearest: tuple[float, float] | None = None  # carrying: nearest to the drop-off, and when
     _push_goal: Point | None = None  # push: where the box was last sent ...
     _push_mark: Point | None = None  # ... where it lay at the last look (RETARGET_AFTER) ...
     _look_at: float = -1.0  # ... and when to look next (-1: not pushing)
@@ -137,7 +139,8 @@ class Controller:
                 return [self._cmd("goto", x=self.goal[0], y=self.goal[1])]
             return []
         if self.phase == "work":
-            return self._advance(body, now) + self._retarget(now)
+            out = self._advance(body, now)
+            return out + self._redrop(body, now) + self._retarget(now)
         return []
 
     def on_world(self, ev: TaskEvent, body: Body, now: float) -> list[Command]:
@@ -151,6 +154,31 @@ class Controller:
 
     def on_tick(self, body: Body, now: float) -> list[Command]:
         return self._advance(body, now) if self.phase == "work" else []
+
+    def _redrop(self, body: Body, now: float) -> list[Command]:
+        """A carrier that got no nearer its drop-off point for REAPPROACH_AFTER drives to the
+        zone's free point nearest to it: the zone's objects bar the way to the point chosen
+        when it set out (t39, 30 robots: 9 cm outside a crowded zone, 2.2 m from its point, for
+        58 s until it gave up); or, when that is where it goes, tries again."""
+        steps = self._steps()
+        if not (self.task.type == "carry" and self.task.target and self.step < len(steps)
+                and steps[self.step][0] == "goto") or self._arrived(body) or self.goal is None:
+            return []
+        # (getting no nearer, not only standing still: a carrier jostled by idle robots at a
+        # zone's edge wandered 4 m along a wall for 90 s, t2 at 30 robots)
+        d = distance(body.pos, self.goal)
+        if self._nearest is None or d < self._nearest[0] - REDROP_NEARER:
+            self._nearest = (d, now)
+            return []
+        if now - self._nearest[1] < REAPPROACH_AFTER:
+            return []
+        self._nearest = (d, now)
+        new = self.drop_point(near=body.pos)
+        if self._drop_at is None or distance(new, self._drop_at) >= RETARGET_SHIFT:
+            self._drop_at = new
+            self._nearest = (distance(body.pos, new), now)
+        self.goal = self._drop_at
+        return [self._cmd("goto", x=self._drop_at[0], y=self._drop_at[1])]
 
     def _retarget(self, now: float) -> list[Command]:
         """A push whose box has not moved since the last look goes to the zone's free point
@@ -177,6 +205,7 @@ class Controller:
         self.phase = "work"
         self.step = 0
         self._drop_at = None
+        self._nearest = None
         return self._step_commands(body, now) + self._advance(body, now)
 
     def stop(self, body: Body | None = None) -> list[Command]:
@@ -253,11 +282,12 @@ class Controller:
         m = self.mission
         return m.robot_type(self.robot).radius + m.item(self.task.object).radius + GRIP_MARGIN
 
-    def drop_point(self) -> Point:
+    def drop_point(self, near: Point | None = None) -> Point:
         """Where in its target zone this task's box or item goes: the zone's centre unless
         other objects lie there already, then the free point (on a SLOT_STEP grid) nearest
-        the centre with room around it, or else the roomiest one. A zone that many tasks fill
-        has every box pushed onto the one centre otherwise, and the last ones never get in."""
+        the centre (or to `near`) with room around it, or else the roomiest one. A zone that
+        many tasks fill has every box pushed onto the one centre otherwise, and the last ones
+        never get in."""
         m, t = self.mission, self.task
         rect = m.arena.zone(t.target).rect
         centre = rect.center
@@ -287,7 +317,7 @@ class Controller:
             way = [p for p in roomy if _box_can_reach(box, p, crowd)]
             roomy = way or roomy
         if roomy:
-            return min(roomy, key=lambda p: (distance(p, centre), p))
+            return min(roomy, key=lambda p: (distance(p, near or centre), distance(p, centre), p))
         return max(cands, key=lambda p: (room(p), -distance(p, centre)))
 
     def _crowd(self) -> list[tuple[Point, float]]:

@@ -203,3 +203,35 @@ def test_a_pushed_box_that_stopped_short_goes_to_the_zone_s_free_point_as_it_is_
     assert [c.kind for c in again] == ["push"] and math.dist((again[0].x, again[0].y),
                                                             zone.center) >= 0.75
     assert ctl.on_body(Body(x=8.4, y=5.5), 50.0) == []  # the same free point: not sent again
+
+
+def test_a_carrier_stuck_short_of_a_crowded_zone_drives_to_the_free_point_nearest_it():
+    """t39 (30 robots): the carrier stood 9 cm outside a zone full of boxes and items, 2.2 m
+    from the drop-off point chosen when it set out, until it gave up 58 s later."""
+    from agent.execution import REAPPROACH_AFTER
+    from missions.model import Item, Rect, Task, Zone
+    from tests.world.builders import GRIPPER, mission, role
+
+    zone = Rect(0.0, 8.0, 2.4, 12.0)
+    lying = {f"o{i}": (0.6 + 0.5 * (i % 3), 9.2 + 0.5 * (i // 3)) for i in range(9)}
+    m = mission([("g1", GRIPPER, (5.0, 10.0))], items=[Item("it", (5.0, 10.0))],
+                zones=[Zone("z", zone)], size=(20.0, 14.0),
+                tasks=[Task("c", "carry", (role("gripper"),), object="it", target="z")])
+    ctl = Controller(m, "g1", m.tasks[0], objects={"it": (5.0, 10.0), **lying})
+    ctl.phase, ctl.step = "work", 2  # driving to the drop-off with the item
+    (go,) = ctl.resume(Body(x=5.0, y=10.0, carrying="it"), 40.0)
+    first = (go.x, go.y)
+    stuck = Body(x=2.5, y=10.3, carrying="it")
+    assert math.dist(stuck.pos, first) > 1.0
+    assert ctl.on_body(stuck, 50.0) == [] and ctl.on_body(stuck, 50.0 + REAPPROACH_AFTER / 2) == []
+    (cmd,) = ctl.on_body(stuck, 50.0 + REAPPROACH_AFTER)
+    assert cmd.kind == "goto" and zone.contains(cmd.x, cmd.y)
+    assert math.dist(stuck.pos, (cmd.x, cmd.y)) < math.dist(stuck.pos, first)
+    assert ctl.goal == (cmd.x, cmd.y) and ctl.step == 2
+    assert ctl.on_body(Body(x=2.3, y=10.3, moving=True, carrying="it"), 56.0) == []
+    # Jostled about without getting nearer counts as stuck too.
+    out = []
+    for k in range(1, 6):
+        out += ctl.on_body(Body(x=2.3 + 0.3 * (k % 2), y=9.0 - 0.2 * k, moving=True,
+                                carrying="it"), 56.0 + k * REAPPROACH_AFTER / 4)
+    assert [c.kind for c in out] == ["goto"] and zone.contains(out[0].x, out[0].y)
