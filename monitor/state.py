@@ -197,7 +197,9 @@ class MissionState:
             (self.nodes.add if alive else self.nodes.discard)(node)
             return
         if not alive:
-            if self._cut_since is not None:
+            # (a robot this run killed is dead whatever the link did: held through a cut of
+            # our own link at the same moment, two kills were never logged in a short run)
+            if self._cut_since is not None and not robot.killed:
                 self._held.setdefault(node, extra)
             else:
                 if not self._pending:
@@ -209,6 +211,7 @@ class MissionState:
         if any(n == node for n, _ in self._pending):
             self._pending = [(n, e) for n, e in self._pending if n != node]
             return  # a flap within one burst
+        robot.killed = False  # (revived)
         self._set_alive(node, True, extra)
 
     def _world_liveliness(self, alive: bool, wall: float) -> None:
@@ -217,8 +220,9 @@ class MissionState:
         if not alive and was:
             self._cut_since = wall
             for node, extra in self._pending:
-                self._held.setdefault(node, extra)
-            self._pending = []
+                if not self.robots[node].killed:
+                    self._held.setdefault(node, extra)
+            self._pending = [(n, e) for n, e in self._pending if self.robots[n].killed]
         elif alive and self._cut_since is not None:
             self._cut_since = None
             self._back_at = wall

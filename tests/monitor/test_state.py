@@ -405,3 +405,27 @@ def test_a_world_start_that_overtook_its_award_still_starts_the_coalition():
     s.on_message(w.env("r3", award("carry-can", "c.r3.1", "r3"), 9.5), W0 + 9.5)
     assert not [e for e in s.log.events if e["kind"] == "task_started"
                 and e["task"] == "carry-can"]
+
+
+def test_a_robot_the_run_killed_is_dead_even_during_a_cut_of_our_own_link():
+    """Two kills of a short run fell in a cut of the monitor's own link (a loaded machine):
+    held until the robots' tokens came back or the settle time passed, they were never logged
+    and the run's deaths went unchecked. A robot the run itself killed is dead whatever the
+    link does; a robot that merely vanished in the cut is still held."""
+    s, w = fresh()
+    s.killed("r2", W0 + 1.0)
+    s.on_liveliness("world", False, W0 + 1.01)  # our link goes: every token vanishes
+    for node in ("r1", "r2", "r3"):
+        s.on_liveliness(node, False, W0 + 1.02)
+    s.tick(W0 + 1.02 + LOSS_GRACE)
+    assert deaths(s) == ["r2"]
+    s.on_liveliness("world", True, W0 + 1.5)
+    for node in ("r1", "r3"):
+        s.on_liveliness(node, True, W0 + 1.6)
+    s.tick(W0 + 1.6 + REJOIN_SETTLE)
+    assert deaths(s) == ["r2"]
+    s.on_liveliness("r2", True, W0 + 10.0)  # revived: a later cut holds it like the others
+    s.on_liveliness("world", False, W0 + 11.0)
+    s.on_liveliness("r2", False, W0 + 11.01)
+    s.tick(W0 + 11.01 + LOSS_GRACE)
+    assert deaths(s) == ["r2"]
