@@ -5,7 +5,8 @@ working on a task when their last command named it (`Command.task`). Conventions
 - push: done when the box lies in the target zone (its centre at least half its size inside)
   and its pushers are done with it: at their goal point (within SETTLE_NEAR on both axes),
   none left on it, or no 5 cm nearer that point for SETTLE_TIME (the point taken, or a light
-  box that rolls about it). Boxes left at the
+  box that rolls about it); or when its centre lies in the zone and, pushed, it got no 5 cm
+  nearer for EDGE_SETTLE_TIME (the zone's objects bar its way in). Boxes left at the
   zone's edge as soon as their centre crossed it walled the next box's pushers off from its far
   face, and the next box off from the zone; `blocked` when its pushers have
   been in contact for BLOCK_TIME without the box moving BLOCK_MOVE, with the world's estimate of
@@ -102,13 +103,20 @@ SETTLE_NEAR = 0.15  # m: a box this close to its pushers' goal point (both axes)
 # its settling time: 3 scouts pushed box-t7 there for 130 s)
 ZONE_SLACK = 0.05
 SETTLE_TIME = 5.0  # s: a box in its zone that got no BLOCK_MOVE nearer its goal this long stays
+# s: the same for a box whose centre is in its zone but short of the inner rectangle, while
+# it is pushed: the objects the zone holds bar its way in (box-t17, 10 robots: 0.19 m short of
+# the inner rectangle of a small zone holding five objects, pushed by six lone pushers in
+# turn for 630 s, and the run stalled). Long enough that a box on its way in is not left at
+# the edge, where it would wall the next box off.
+EDGE_SETTLE_TIME = 20.0
 
 
 class PushTracker(_Tracker):
     def __init__(self, *a):
         super().__init__(*a)
         self.box = self.bodies.boxes[self.task.object]
-        self.rect = inner(self.zone(), max(self.mission.box(self.task.object).size) / 2.0)
+        self.outer = self.zone()
+        self.rect = inner(self.outer, max(self.mission.box(self.task.object).size) / 2.0)
         p = self.box.body.position
         self.d0 = max(rect_distance(self.rect, p.x, p.y), 1e-6)
         self.anchor = (p.x, p.y)
@@ -135,18 +143,21 @@ class PushTracker(_Tracker):
         return r
 
     def _settled(self, p, t: float, workers: list[RobotBody]) -> bool:
-        if rect_distance(self.rect, p.x, p.y) > ZONE_SLACK:
+        edge = rect_distance(self.rect, p.x, p.y) > ZONE_SLACK
+        if edge and not self.outer.contains(p.x, p.y):
             self.nearest = (math.inf, t)
             return False
         goals = [rb.goal for rb in workers if rb.mode == PUSH and rb.box == self.box.id]
         if not goals:
-            return True
+            if edge:
+                self.nearest = (math.inf, t)
+            return not edge
         if any(abs(p.x - g[0]) <= SETTLE_NEAR and abs(p.y - g[1]) <= SETTLE_NEAR for g in goals):
             return True
         d = min(math.hypot(p.x - g[0], p.y - g[1]) for g in goals)
         if d < self.nearest[0] - BLOCK_MOVE:
             self.nearest = (d, t)
-        return t - self.nearest[1] >= SETTLE_TIME
+        return t - self.nearest[1] >= (EDGE_SETTLE_TIME if edge else SETTLE_TIME)
 
 
 class CarryTracker(_Tracker):

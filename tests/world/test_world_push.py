@@ -286,3 +286,28 @@ def test_a_box_pushed_along_a_wall_on_a_turned_face_is_not_driven_into_the_wall(
 
     assert sim.run_until(watch, timeout=150.0), box_xy(sim)
     assert highest < 20.0 - 0.42 - 0.5, highest  # (its bounding circle, a pusher's width)
+
+
+def test_a_box_held_out_by_the_objects_of_a_full_zone_is_achieved_with_its_centre_in_it():
+    """box-t17 (10 robots): a small zone holding five objects; the box, its centre in the
+    zone but 0.19 m short of wholly in, pressed against a box lying there; six lone pushers
+    in turn pushed it for 630 s and the run stalled. That run's geometry."""
+    from missions.model import Item, RobotType
+    from world.task_physics import EDGE_SETTLE_TIME
+
+    pusher = RobotType("pusher", {"push": 1.0}, speed=0.6, force=30.0, radius=0.3, mass=15.0)
+    boxes = [Box("b1", (1.776, 9.08), size=(0.6, 0.6), mass=2.45, friction=0.5),
+             Box("b2", (1.261, 9.54), size=(0.6, 0.6), mass=7.34, friction=0.5),
+             Box("b3", (0.707, 10.383), size=(0.6, 0.6), mass=4.89, friction=0.5)]
+    items = [Item(i, p, mass=0.5, radius=0.1) for i, p in
+             (("i1", (1.435, 10.105)), ("i2", (1.219, 10.136)), ("i3", (1.514, 10.116)))]
+    m = mission([("r5", pusher, (2.055, 10.044))], boxes=boxes, items=items,
+                zones=[Zone("west", Rect(0.0, 8.742, 1.887, 11.258))], size=(20.0, 20.0),
+                tasks=[Task("p1", "push", (role("push"),), object="b1", target="west")])
+    sim = WorldSim(m, seed=0)
+    for bid, ang in (("b1", -0.246), ("b2", -0.476), ("b3", -1.746)):
+        sim.bodies.boxes[bid].body.angle = ang
+    assert sim.apply(Command(robot="r5", kind="push", task="p1", target="b1", x=0.5935, y=9.3))
+    assert not sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=EDGE_SETTLE_TIME / 2)
+    assert sim.run_until(lambda s: s.tasks.achieved("p1"), timeout=3 * EDGE_SETTLE_TIME), \
+        box_xy(sim)
