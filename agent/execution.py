@@ -160,9 +160,9 @@ class Controller:
         zone's free point nearest to it: the zone's objects bar the way to the point chosen
         when it set out (t39, 30 robots: 9 cm outside a crowded zone, 2.2 m from its point, for
         58 s until it gave up); or, when that is where it goes, tries again."""
-        steps = self._steps()
-        if not (self.task.type == "carry" and self.task.target and self.step < len(steps)
-                and steps[self.step][0] == "goto") or self._arrived(body) or self.goal is None:
+        # (called after _advance: a carrier that arrived is on its release step by now)
+        if not (self.task.type == "carry" and self.task.target and self._step_kind() == "goto") \
+                or self.goal is None:
             return []
         # (getting no nearer, not only standing still: a carrier jostled by idle robots at a
         # zone's edge wandered 4 m along a wall for 90 s, t2 at 30 robots)
@@ -185,9 +185,7 @@ class Controller:
         as it is now, if that moved (RETARGET_AFTER). Looked at as body updates come (every
         0.5 sim s at least from a real world), not on a timer of its own: a decision more,
         even one that changes nothing, can change the next plan."""
-        steps = self._steps()
-        if not (self.step < len(steps) and steps[self.step][0] == "push"
-                and 0.0 <= self._look_at <= now):
+        if not (self._step_kind() == "push" and 0.0 <= self._look_at <= now):
             return []
         self._look_at = now + RETARGET_AFTER
         box, mark = self._object_pos(), self._push_mark
@@ -364,8 +362,12 @@ class Controller:
         """Driving to the carry's item (approaching, or fetching it again)."""
         if self.phase == "approach":
             return True
+        return self.phase == "work" and self._step_kind() == "fetch"
+
+    def _step_kind(self) -> str | None:
+        """The kind of the current work step (None past the last)."""
         steps = self._steps()
-        return self.phase == "work" and self.step < len(steps) and steps[self.step][0] == "fetch"
+        return steps[self.step][0] if self.step < len(steps) else None
 
     def _steps(self) -> list[tuple[str, Point | None]]:
         """(step kind, point it drives to or None) for the task's type and this role."""
