@@ -15,53 +15,18 @@ A robot busy with a task evaluates from its current task's end point and end tim
 from __future__ import annotations
 
 from missions.model import Mission, Point, RobotType, Task, distance
+from missions.timing import MIN_SPEED, PUSH_SPEED_FACTOR, execution_time, push_way, work_distance
 
-PUSH_SPEED_FACTOR = 0.5  # a pushed box moves at about half the pushers' free speed
 SWITCH_PENALTY = 2.0  # seconds: a new assignment must beat the current one by this much
 # seconds added to a robot's cost for a task it failed (overran its time limit, or gave it up
 # stalled): the others get it first, and it still can when nobody else can.
 FAILURE_PENALTY = 1e3
-MIN_SPEED = 1e-6
 
 
 def travel_time(mission: Mission, rtype: RobotType, a: Point, b: Point) -> float:
     if mission.zero_travel:
         return 0.0
     return distance(a, b) / max(rtype.speed, MIN_SPEED)
-
-
-def work_distance(mission: Mission, task: Task) -> float:
-    """Metres driven while executing the task itself (not counting the approach)."""
-    if mission.zero_travel:
-        return 0.0
-    start, end = mission.task_start(task), mission.task_end(task)
-    if task.type == "inspect":
-        pts = task.points
-        return sum(distance(pts[i], pts[i + 1]) for i in range(len(pts) - 1))
-    if task.type == "push":
-        return push_way(start, end)
-    return distance(start, end)
-
-
-def push_way(a: Point, b: Point) -> float:
-    """Metres a box travels from `a` to `b`: the world pushes it square on one face, along one
-    axis at a time (docs/world.md), so the way is the sum of the two (a box lying square; the
-    straight line under-estimated pushes by up to 41 %, and the plans counted on it)."""
-    return abs(a[0] - b[0]) + abs(a[1] - b[1])
-
-
-def execution_time(mission: Mission, task: Task, speed: float) -> float:
-    """Nominal time from the synchronised start to achievement, for a coalition whose slowest
-    member drives at `speed`."""
-    speed = max(speed, MIN_SPEED)
-    d = work_distance(mission, task)
-    if task.type == "push":
-        return d / (speed * PUSH_SPEED_FACTOR)
-    if task.type == "inspect":
-        return d / speed + task.duration * len(task.points)
-    if task.type == "dwell":
-        return task.duration
-    return d / speed + task.duration
 
 
 def reach_time(mission: Mission, rtype: RobotType, pos: Point, free_at: float, now: float,

@@ -11,6 +11,7 @@ import abc
 from dataclasses import dataclass
 
 from missions.model import Mission, Point
+from missions.timing import STALL_AFTER
 
 from .beliefs import Beliefs, OpenAuction
 from .classify import Classifier
@@ -65,7 +66,7 @@ class CoreConfig:
     stall_grace: float = 1.5  # s: an active task untouched this long is led by whoever is best
     # s without progress (plus twice the task's duration) after which a member gives its
     # task up (agent.watchdog), and how far it then backs away from the task's object
-    stall_after: float = 20.0
+    stall_after: float = STALL_AFTER
     back_off: float = 1.5
     low_battery: float = 0.15  # fraction of capacity under which a robot goes to charge
 

@@ -30,14 +30,13 @@ import math
 from dataclasses import dataclass
 
 from missions.model import Mission, Task, distance
+from missions.timing import TRAVEL_ALLOWANCE, stall_bound  # (the monitor marks stalls by it)
 from protocol.messages import TaskEvent
 
-from .costs import execution_time
 from .execution import Body, Controller
 
 PROGRESS_MOVE = 0.3  # m closer to the current goal than ever on this step
 WORLD_STEP = 0.01  # a rise of the world's progress that counts
-TRAVEL_ALLOWANCE = 1.5  # x the time the drive left takes at full speed
 
 
 @dataclass
@@ -53,14 +52,6 @@ class _Watch:
 def is_obstruction(ev: TaskEvent) -> bool:
     """The world says the task is blocked although as many robots work it as it needs."""
     return ev.state == "blocked" and 0 < ev.reqno <= len(ev.robots)
-
-
-def stall_bound(mission: Mission, task: Task, speed: float, stall_after: float,
-                drive: float = 0.0) -> float:
-    """Sim seconds without progress after which a member (driving at `speed`) gives `task` up,
-    when `drive` sim s of driving were left at the last progress."""
-    return (stall_after + 2.0 * execution_time(mission, task, speed)
-            + TRAVEL_ALLOWANCE * drive)
 
 
 class StallWatch:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from agent.strategy import CoreConfig
-from agent.watchdog import stall_bound
+from missions.timing import stall_bound
 from missions.model import Mission
 
 

@@ -19,7 +19,7 @@ import random
 from dataclasses import dataclass, field
 
 from agent.classify import can_fill
-from agent.costs import PUSH_SPEED_FACTOR, push_way
+from missions.timing import PUSH_SPEED_FACTOR, push_way
 from agent.events import BodyUpdate
 from missions.model import Mission, Point, Task, distance
 from protocol.messages import Command, ObjectState, TaskEvent
