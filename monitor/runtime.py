@@ -23,6 +23,7 @@ from pathlib import Path
 from missions.dump import dumps_mission
 from missions.model import Mission
 from protocol.bus import Bus, Subscription
+from protocol.keys import MONITOR_NODE
 from protocol.messages import MissionDoc, Snapshot
 
 from .attach import attach, fetch_snapshots
@@ -31,7 +32,6 @@ from .state import MissionState
 
 log = logging.getLogger("muster.monitor")
 
-MONITOR_NODE = "monitor"
 SNAPSHOT_EVERY = 0.25  # wall s between refreshes of the served snapshot
 FLUSH_EVERY = 5.0  # wall s between `messages` records
 RECONCILE_EVERY = 2.0  # wall s between liveliness reconciliations (docs/zenoh.md §4)

@@ -18,6 +18,7 @@ from .messages import (PROTOCOL_MAJOR, Auction, Award, Bid, Body, BodyState, Com
 ROOT = "muster"
 VERSION_CHUNK = f"v{PROTOCOL_MAJOR}"
 WORLD_NODE = "world"  # the world process's node id; it signs task/ and world/ keys
+MONITOR_NODE = "monitor"  # the monitor process's node id (it serves snapshot/monitor and mission)
 
 _ID_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}$")
 
