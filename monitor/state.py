@@ -113,6 +113,10 @@ class MissionState:
         self.tasks = {t.id: TaskInfo(t.id, t.type, t.deps, t.reqno) for t in mission.tasks}
         self.robots = {r.id: _robot(mission, r.id) for r in mission.robots}
         self.statuses: dict[str, Status] = {}
+        # box / item id -> (x, y, held_by), from world/state (the arena map draws them)
+        self.objects: dict[str, tuple[float, float, str]] = {
+            **{b.id: (*b.pos, "") for b in mission.boxes},
+            **{i.id: (*i.pos, "") for i in mission.items}}
         self.nodes: set[str] = set()  # other live nodes (world, monitor, launcher...)
         self.feed: deque[FeedItem] = deque(maxlen=feed_size)
         self.rejected: dict[str, int] = {}
@@ -179,6 +183,9 @@ class MissionState:
         for rec in events:
             self._on_record(rec)
             self.sim_time = max(self.sim_time, rec["t"])
+            robot = self.robots.get(rec.get("robot", ""))
+            if robot is not None and rec["kind"] in ("robot_killed", "robot_alive"):
+                robot.killed = rec["kind"] == "robot_killed"
         for rid, robot in self.robots.items():
             if rid in self.observer.alive:
                 robot.alive = True
@@ -331,6 +338,10 @@ class MissionState:
             return "auctioned"
         return "waiting" if self.waits_on(task_id) else "active"
 
+    def task_states(self) -> dict[str, str]:
+        """Every task's display state (one pass; the view asks once per frame)."""
+        return {tid: self.task_state(tid) for tid in self.tasks}
+
     def waits_on(self, task_id: str) -> tuple[str, ...]:
         """The task's dependencies not achieved yet."""
         return tuple(d for d in self.tasks[task_id].deps if self.task_state(d) != "achieved")
@@ -453,6 +464,8 @@ class MissionState:
             if robot is not None:
                 robot.x, robot.y, robot.theta, robot.battery = rs.x, rs.y, rs.theta, rs.battery
                 robot.stopped, robot.carrying = rs.stopped, rs.carrying
+        for ob in ws.objects:
+            self.objects[ob.id] = (ob.x, ob.y, ob.held_by)
 
     def _intent(self, sender: str, it: Intent) -> None:
         ti = self.tasks.get(it.task)
@@ -524,6 +537,10 @@ class MissionState:
         item = feed_item(rec)
         if item is not None:
             self.feed.append(item)
+
+    def remark(self, text: str, flag: str | None = None) -> None:
+        """A line from whoever runs the view (the launcher's notes) into the event feed."""
+        self._note("remark", text, flag)
 
     def _note(self, kind: str, text: str, flag: str | None) -> None:
         self.feed.append(FeedItem(round(self.sim_time, 3), kind, text, flag))
