@@ -1,6 +1,6 @@
-"""The live terminal view (`muster watch`, `muster status`, the launcher's display): a pure
-function of the reducer's state (monitor.state) to a rich renderable. It never blocks on I/O;
-the caller refreshes it (rich.live.Live) several times a second.
+"""The mission picture as one rich renderable (`muster status`, and a run's last frame printed
+after the interactive view closes): the header, then the tables of monitor.rows. The
+interactive view (monitor.app) draws the same rows and the same header.
 
     from rich.console import Console
     Console().print(render(state))
@@ -13,43 +13,70 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from .state import TASK_STATES, MissionState
+from .clocks import Clocks
+from .rows import (COALITION_COLUMNS, EVENT_COLUMNS, RATE_COLUMNS, ROBOT_COLUMNS, TASK_COLUMNS,
+                   Column, Frame, Row, coalition_rows, event_rows, rate_rows, robot_rows,
+                   task_rows)
+from .state import MissionState
 
 MAX_TASK_ROWS = 24
 MAX_ROBOT_ROWS = 24
 MAX_FEED_ROWS = 12
 ACHIEVED_LISTED = 6  # achieved tasks shown one per row; beyond, one summary row
-
-STATE_STYLE = {"executing": "bold cyan", "forming": "yellow", "auctioned": "magenta",
-               "active": "bold white", "waiting": "dim", "achieved": "green"}
-FLAG_STYLE = {"death": "bold red", "realloc": "bold magenta", "achieved": "green",
-              "warn": "yellow"}
+WIDE = 120  # columns from which the tables go side by side and show every column
 
 
-def render(state: MissionState) -> RenderableType:
-    """The whole view: header with progress, tasks, robots, coalitions, message rates, feed."""
-    grid = Table.grid(expand=True, padding=(0, 1))
-    grid.add_column(ratio=6)
+def render(state: MissionState, clocks: Clocks | None = None, width: int = 150) -> RenderableType:
+    """The whole picture for a terminal `width` columns wide."""
+    frame = Frame.of(state, clocks or Clocks(state.mission))
+    wide = width >= WIDE
+    tasks = table("tasks (DAG frontier: active)", TASK_COLUMNS,
+                  fold_achieved(task_rows(frame)), MAX_TASK_ROWS, wide)
+    robots = table("robots", ROBOT_COLUMNS, robot_rows(frame), MAX_ROBOT_ROWS, wide)
+    coalitions = table("coalitions", COALITION_COLUMNS, coalition_rows(frame), MAX_TASK_ROWS,
+                       wide, empty="none")
+    rates = table(f"messages (rate over {state.rate_window:g} s)", RATE_COLUMNS,
+                  rate_rows(frame), 20, wide)
+    events = table("events", EVENT_COLUMNS, event_rows(frame)[-MAX_FEED_ROWS:], MAX_FEED_ROWS,
+                   wide, empty="nothing yet")
+    if not wide:
+        return Group(header(frame), tasks, robots, coalitions, events)
+    grid = Table.grid(expand=True, padding=(0, 1))  # (tasks and robots need the width)
     grid.add_column(ratio=5)
-    grid.add_row(tasks_table(state), robots_table(state))
-    grid.add_row(Group(coalitions_table(state), rates_table(state)), feed_table(state))
-    return Group(header(state), grid)
+    grid.add_column(ratio=6)
+    grid.add_row(Group(coalitions, rates), events)
+    return Group(header(frame), tasks, robots, grid)
 
 
-def header(state: MissionState) -> RenderableType:
-    total, done = len(state.tasks), state.achieved
+def header(frame: Frame, ended: str = "", paused: bool = False) -> RenderableType:
+    return Panel(header_text(frame, ended, paused), padding=(0, 1))
+
+
+def header_text(frame: Frame, ended: str = "", paused: bool = False) -> Text:
+    """Two lines: mission, sim time, speed and progress; then counts (stalled in red)."""
+    state = frame.state
+    total = len(state.tasks)
+    done = sum(1 for s in frame.states.values() if s == "achieved")
     alive = sum(1 for r in state.robots.values() if r.alive)
-    speed = f" (x{state.speed:g})" if state.speed is not None else ""
+    speed = f" (x{state.speed:.1f})" if state.speed is not None else ""
     rejected = sum(state.rejected.values())
-    stats = Text.assemble(
-        (f"{done}/{total} tasks", "bold green" if done == total else "bold"),
-        f"   robots {alive}/{len(state.robots)} alive   messages {sum(state.messages.values())}",
-        (f" ({rejected} rejected)" if rejected else "", "yellow"),
-        f"   reallocations {state.observer.reallocations}")
+    stalled = len(frame.stalled)
     title = Text.assemble((f"muster · {state.mission.id}", "bold"),
                           f"   t = {state.sim_time:7.1f} s{speed}   ", progress_bar(done, total))
-    line = Group(title, stats)
-    return Panel(line, padding=(0, 1))
+    if paused:
+        title.append("   PAUSED", "bold black on yellow")
+    stats = Text.assemble(
+        (f"{done}/{total} tasks", "bold green" if done == total else "bold"),
+        (f"   {stalled} stalled", "bold red") if stalled else "",
+        f"   robots {alive}/{len(state.robots)} alive   deaths {len(state.observer.dead)}"
+        f"   reallocations {state.observer.reallocations}"
+        f"   messages {sum(state.messages.values())}",
+        (f" ({rejected} rejected)" if rejected else "", "yellow"))
+    out = Text("\n").join([title, stats])
+    if ended:
+        out.append("\n")
+        out.append(ended, "bold green" if ended.startswith("run ended: achieved") else "bold red")
+    return out
 
 
 def progress_bar(done: int, total: int, width: int = 24) -> Text:
@@ -60,124 +87,31 @@ def progress_bar(done: int, total: int, width: int = 24) -> Text:
                          f"] {frac * 100:3.0f}%")
 
 
-def tasks_table(state: MissionState) -> Table:
-    t = Table(title="tasks (DAG frontier: active)", title_justify="left", expand=True,
-              show_edge=False, pad_edge=False)
-    for col, kw in (("state", {"no_wrap": True}), ("task", {"no_wrap": True}),
-                    ("type", {}), ("who / waits on", {"ratio": 1, "min_width": 14}),
-                    ("progress", {})):
-        t.add_column(col, **kw)
-    by_state: dict[str, list[str]] = {s: [] for s in TASK_STATES}
-    for tid in state.tasks:
-        by_state[state.task_state(tid)].append(tid)
-    rows = 0
-    for st in TASK_STATES:
-        ids = by_state[st]
-        if st == "achieved" and len(ids) > ACHIEVED_LISTED:
-            t.add_row(Text(st, STATE_STYLE[st]), f"{len(ids)} tasks", "",
-                      Text(", ".join(ids[:12]) + (" ..." if len(ids) > 12 else ""), "dim"), "")
-            continue
-        for tid in ids:
-            if rows >= MAX_TASK_ROWS:
-                break
-            rows += 1
-            t.add_row(Text(st, STATE_STYLE[st]), tid, state.tasks[tid].type,
-                      _who(state, tid, st), _progress(state, tid, st))
-    hidden = sum(len(v) for k, v in by_state.items()
-                 if not (k == "achieved" and len(v) > ACHIEVED_LISTED)) - rows
-    if hidden > 0:
-        t.add_row("", Text(f"+{hidden} more", "dim"), "", "", "")
-    return t
+def fold_achieved(rows: list[Row]) -> list[Row]:
+    """Achieved tasks one per row while few; beyond, one summary row."""
+    done = [r for r in rows if r.cells[0].plain == "achieved"]
+    if len(done) <= ACHIEVED_LISTED:
+        return rows
+    ids = [r.key for r in done]
+    summary = Row("achieved", (done[0].cells[0], f"{len(ids)} tasks", "",
+                               Text(", ".join(ids[:12]) + (" ..." if len(ids) > 12 else ""),
+                                    "dim"), "", "", ""), done[0].sort)
+    return [r for r in rows if r not in done] + [summary]
 
 
-def _who(state: MissionState, tid: str, st: str) -> Text:
-    ti = state.tasks[tid]
-    if st in ("executing", "forming", "achieved"):
-        live = state.coalitions_of(tid)
-        if live:
-            c = live[-1]
-            members = [f"{r}{'✓' if r in c.ready else ''}" for r in sorted(c.members)]
-            return Text(f"{', '.join(members)}  ({len(c.members)}/{ti.reqno})")
-        return Text("")
-    if st == "auctioned":
-        if ti.auction:
-            return Text(f"auction by {ti.auctioneer}")
-        return Text("intent: " + ", ".join(sorted(ti.intents)))
-    if st == "waiting":
-        return Text("waits on " + ", ".join(state.waits_on(tid)), "dim")
-    return Text(f"needs {ti.reqno}")
-
-
-def _progress(state: MissionState, tid: str, st: str) -> str:
-    ti = state.tasks[tid]
-    if st == "achieved":
-        return f"done @ {ti.end:.1f}s" if ti.end is not None else "done"
-    if st == "executing":
-        return f"{ti.progress * 100:3.0f}%" + (f" since {ti.start:.1f}s"
-                                               if ti.start is not None else "")
-    return ""
-
-
-def robots_table(state: MissionState) -> Table:
-    t = Table(title="robots", title_justify="left", expand=True, show_edge=False,
-              pad_edge=False)
-    for col in ("robot", "capabilities", "alive", "state", "task (role)", "battery", "heard"):
-        t.add_column(col, no_wrap=col != "capabilities",
-                     min_width=10 if col == "capabilities" else None)
-    for i, r in enumerate(state.robots.values()):
-        if i >= MAX_ROBOT_ROWS:
-            t.add_row(Text(f"+{len(state.robots) - i} more", "dim"), "", "", "", "", "", "")
-            break
-        alive = Text("dead", "bold red") if r.alive is False else (
-            Text("alive", "green") if r.alive else Text("?", "dim"))
-        task = f"{r.task} ({r.role})" if r.task and r.role >= 0 else r.task or "-"
-        pct = 100.0 * r.battery / r.capacity if r.capacity > 0 else 0.0
-        heard = f"{state.wall - r.last_heard:.1f}s" if r.last_heard is not None else "-"
-        t.add_row(r.id, " ".join(r.capabilities), alive,
-                  Text(r.state or "-", "red" if r.stopped else ""), task,
-                  Text(f"{pct:3.0f}%", "red" if pct < 20 else ""), heard)
-    return t
-
-
-def coalitions_table(state: MissionState) -> Table:
-    t = Table(title="coalitions", title_justify="left", expand=True, show_edge=False,
-              pad_edge=False)
-    for col in ("task", "state", "leader", "members (✓ ready)", "since"):
-        t.add_column(col, no_wrap=True)
-    coalitions = state.coalitions
-    for c in coalitions[:MAX_TASK_ROWS]:
-        st = Text("working", "bold cyan") if c.executing else Text("forming", "yellow")
-        members = ", ".join(f"{r}{'✓' if r in c.ready else ''}" for r in sorted(c.members))
-        t.add_row(c.task, st, c.leader, members or "-", f"{c.since:.1f}s")
-    if not coalitions:
-        t.add_row(Text("none", "dim"), "", "", "", "")
-    return t
-
-
-def rates_table(state: MissionState) -> Table:
-    t = Table(title=f"messages (rate over {state.rate_window:g} s)", title_justify="left",
-              expand=True, show_edge=False, pad_edge=False)
-    t.add_column("type", no_wrap=True)
-    t.add_column("msg/s", justify="right")
-    t.add_column("total", justify="right")
-    rates = state.rates()
-    for typ in sorted(set(state.messages) | set(rates)):
-        t.add_row(typ, f"{rates.get(typ, 0.0):.1f}", str(state.messages.get(typ, 0)))
-    for reason, n in sorted(state.rejected.items()):
-        t.add_row(Text(f"rejected: {reason}", "yellow"), "", Text(str(n), "yellow"))
-    return t
-
-
-def feed_table(state: MissionState) -> Table:
-    t = Table(title="events", title_justify="left", expand=True, show_edge=False,
-              pad_edge=False)
-    t.add_column("t (s)", justify="right", no_wrap=True)
-    t.add_column("event", ratio=1)
-    items = list(state.feed)[-MAX_FEED_ROWS:]
-    for it in items:
-        style = FLAG_STYLE.get(it.flag or "", "")
-        mark = {"death": "✖ ", "realloc": "↻ ", "achieved": "✔ "}.get(it.flag or "", "")
-        t.add_row(f"{it.t:.1f}", Text(mark + it.text, style))
-    if not items:
-        t.add_row("", Text("nothing yet", "dim"))
+def table(title: str, columns: tuple[Column, ...], rows: list[Row], limit: int, wide: bool,
+          empty: str = "") -> Table:
+    """A rich table of `rows` (at most `limit`, then a "+N more" row); narrow: fewer columns."""
+    shown = [i for i, c in enumerate(columns) if wide or c.narrow]
+    t = Table(title=title, title_justify="left", expand=True, show_edge=False, pad_edge=False)
+    for i in shown:
+        c = columns[i]
+        t.add_column(c.name, no_wrap=c.width > 0, ratio=1 if c.width == 0 else None,
+                     min_width=8 if c.width == 0 else None, overflow="ellipsis")
+    for r in rows[:limit]:
+        t.add_row(*(r.cells[i] for i in shown))
+    if len(rows) > limit:
+        t.add_row(Text(f"+{len(rows) - limit} more", "dim"), *([""] * (len(shown) - 1)))
+    if not rows and empty:
+        t.add_row(Text(empty, "dim"), *([""] * (len(shown) - 1)))
     return t

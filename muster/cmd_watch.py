@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,11 +61,15 @@ def load_target_mission(bus, target: Target, timeout: float = 1.0):
 
 
 def open_state(target: Target, listen: float = 0.0):
-    """A passive bus, a reducer attached to it and seeded from snapshots; (bus, state)."""
+    """A passive bus and a reducer seeded from the run's event log (when the run directory is
+    here), attached to the bus and brought up to date from snapshots; (bus, state, the log's
+    offset read up to)."""
     from monitor.attach import attach, fetch_snapshots
     from monitor.state import MissionState
     from protocol.bus import BusError
     from protocol.zenoh_bus import ZenohBus
+
+    from .watch_source import resume_from_log
 
     try:
         bus = ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint)
@@ -72,6 +77,8 @@ def open_state(target: Target, listen: float = 0.0):
         raise UsageError(str(exc)) from None
     try:
         state = MissionState(load_target_mission(bus, target))
+        offset = resume_from_log(state, target.run_dir / "events.jsonl") \
+            if target.run_dir is not None else 0
         attach(bus, state, time.time)
         state.rebuild(fetch_snapshots(bus), time.time())
         deadline = time.time() + listen
@@ -82,7 +89,7 @@ def open_state(target: Target, listen: float = 0.0):
     except BaseException:
         bus.close()
         raise
-    return bus, state
+    return bus, state, offset
 
 
 def watch(
@@ -109,33 +116,58 @@ def watch(
 
 
 def run_watch(target: Target, refresh: float, duration: float | None) -> None:
+    """The interactive view on a terminal, else a line per second; both end with the run."""
     from rich.console import Console
-    from rich.live import Live
 
     from monitor.view import render
 
-    stop = []
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(sig, lambda *_: stop.append(True))
-    bus, state = open_state(target)
-    period = 1.0 / refresh
-    end = time.monotonic() + duration if duration is not None else float("inf")
+    from .watch_source import RunSource
+
+    bus, state, offset = open_state(target)
+    source = RunSource(bus, state, target.run_dir, offset)
     try:
-        with Live(render(state), console=Console(), auto_refresh=False,
-                  transient=False) as live:
-            next_draw = 0.0
-            while not stop and time.monotonic() < end:
-                bus.poll(timeout=min(0.05, period))
-                now = time.monotonic()
-                if now >= next_draw:
-                    state.set_rejected(dict(bus.stats.rejected))
-                    state.tick(time.time())
-                    live.update(render(state), refresh=True)
-                    next_draw = now + period
-            state.tick(time.time())
-            live.update(render(state), refresh=True)
+        if sys.stdout.isatty():
+            from monitor.app import MonitorApp
+
+            app = MonitorApp(source, refresh=refresh, duration=duration)
+            app.run()
+            ended, clocks = app.return_value or "", app.clocks
+            console = Console()
+            console.print(render(state, clocks, console.width))
+        else:
+            ended = watch_lines(source, refresh, duration, print)
+            Console().print(render(state))  # (the last picture, for the log it goes to)
     finally:
         bus.close()
+    if ended:
+        print(ended, flush=True)
+
+
+def watch_lines(source, refresh: float, duration: float | None, out) -> str:
+    """Without a terminal: one line per second until the run ends (its end), Ctrl-C or
+    `duration` wall seconds ("")."""
+    from monitor.clocks import Clocks
+    from monitor.rows import Frame
+
+    stop: list[bool] = []
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.append(True))
+    clocks = Clocks(source.state.mission)
+    end = time.monotonic() + duration if duration is not None else float("inf")
+    next_line = 0.0
+    ended = None
+    while not stop and time.monotonic() < end and not ended:
+        ended = source.step(wait=min(0.05, 1.0 / refresh))
+        now = time.monotonic()
+        if now >= next_line or ended:
+            next_line = now + 1.0
+            f = Frame.of(source.state, clocks)
+            done = sum(1 for s in f.states.values() if s == "achieved")
+            alive = sum(1 for r in source.state.robots.values() if r.alive)
+            out(f"[watch] t={source.state.sim_time:7.1f} s  tasks {done}/{len(f.states)}  "
+                f"robots {alive}/{len(source.state.robots)}"
+                + (f"  stalled {', '.join(sorted(f.stalled))}" if f.stalled else ""))
+    return ended or ""
 
 
 def status(
@@ -157,7 +189,7 @@ def status(
     with user_errors(verbose):
         if listen < 0:
             raise UsageError(f"--listen {listen}: expected seconds >= 0")
-        bus, state = open_state(resolve_target(connect, mission, run_dir), listen)
+        bus, state, _ = open_state(resolve_target(connect, mission, run_dir), listen)
         bus.close()
     if as_json:
         print(json.dumps(state.to_json(), indent=2))

@@ -27,6 +27,7 @@ from missions.dump import dumps_mission
 from missions.model import Mission
 from monitor.events import append_event, event, read_events
 from protocol.bus import BusError
+from protocol.keys import MONITOR_NODE
 from protocol.zenoh_bus import ZenohBus
 
 from .children import (Child, NotReady, endpoint_free, free_endpoint, muster_argv,
@@ -46,7 +47,6 @@ from .watch import RunWatch
 log = logging.getLogger("muster.up")
 
 LAUNCHER_NODE = "launcher"
-MONITOR_NODE = "monitor"
 STOP_GRACE = 5.0  # wall s a process gets to exit after SIGTERM before SIGKILL
 WORLD_CHECK_EVERY = 2.0  # wall s between looks at the world's snapshot
 USAGE_EVERY = 5.0  # wall s between readings of the processes' memory and CPU
@@ -284,47 +284,58 @@ class Launcher:
     def _supervise(self) -> str:
         w = self.watch
         assert w is not None and self.bus is not None
-        self.progress = make_progress(w, self.mission, self.req.headless)
-        self.progress.start()
-        next_check = time.monotonic() + WORLD_CHECK_EVERY
-        next_usage = time.monotonic()
+        self.progress = make_progress(w, self.mission, self.req.headless, self.rd)
+        self._next_check = time.monotonic() + WORLD_CHECK_EVERY
+        self._next_usage = time.monotonic()
         try:
-            while True:
-                self.bus.poll(timeout=0.05)
-                if time.monotonic() >= next_usage:
-                    next_usage = time.monotonic() + USAGE_EVERY
-                    self._sample_usage()
-                self._apply_kills()
-                self._observe_kills()
-                if self.disrupt is not None and self.disrupt.specs:
-                    for line in self.disrupt.step(w.now(), w.alive, w.losses,
-                                                  self.bus.router_connected()):
-                        self._say(line)
-                if w.complete:
-                    self.wall_end = time.monotonic()
-                    self.progress.update()
-                    self._await_monitor_end()
-                    return "achieved"
-                if self.interrupted:
-                    return "interrupted"
-                if self.req.timeout is not None and \
-                        time.monotonic() - self.t_launch > self.req.timeout:
-                    return f"timeout after {self.req.timeout:g} s"
-                if self.stall_bound > 0 and w.stalled_for() > self.stall_bound:
-                    self.wall_end = time.monotonic()
-                    return (f"stalled: no task started, advanced or achieved for "
-                            f"{w.stalled_for():.0f} sim s (bound {self.stall_bound:.0f} s); "
-                            f"{w.stuck()}")
-                world = self.children.get("world")
-                if world is not None and world.popen.poll() is not None:
-                    return f"the world exited (code {world.popen.returncode}){_tail(world)}"
-                if time.monotonic() >= next_check:
-                    next_check = time.monotonic() + WORLD_CHECK_EVERY
-                    w.check_world()
-                self.progress.update()
+            if self.progress.drives:  # the live view's event loop calls the step
+                return self.progress.run(self._supervise_step, self._on_signal)
+            self.progress.start()
+            while (reason := self._supervise_step(0.05)) is None:
+                pass
+            return reason
         finally:
             self.progress.stop()
             self.progress = None
+
+    def _supervise_step(self, wait: float = 0.0) -> str | None:
+        """One turn of supervision: take in the traffic (waiting up to `wait` s for it), apply
+        kills and faults, and say how the run ended once it did (None while it goes on)."""
+        w = self.watch
+        assert w is not None and self.bus is not None and self.progress is not None
+        self.bus.poll(timeout=wait)
+        if time.monotonic() >= self._next_usage:
+            self._next_usage = time.monotonic() + USAGE_EVERY
+            self._sample_usage()
+        self._apply_kills()
+        self._observe_kills()
+        if self.disrupt is not None and self.disrupt.specs:
+            for line in self.disrupt.step(w.now(), w.alive, w.losses,
+                                          self.bus.router_connected()):
+                self._say(line)
+        if w.complete:
+            self.wall_end = time.monotonic()
+            self.progress.update()
+            self._await_monitor_end()
+            return "achieved"
+        if self.interrupted:
+            return "interrupted"
+        if self.req.timeout is not None and \
+                time.monotonic() - self.t_launch > self.req.timeout:
+            return f"timeout after {self.req.timeout:g} s"
+        if self.stall_bound > 0 and w.stalled_for() > self.stall_bound:
+            self.wall_end = time.monotonic()
+            return (f"stalled: no task started, advanced or achieved for "
+                    f"{w.stalled_for():.0f} sim s (bound {self.stall_bound:.0f} s); "
+                    f"{w.stuck()}")
+        world = self.children.get("world")
+        if world is not None and world.popen.poll() is not None:
+            return f"the world exited (code {world.popen.returncode}){_tail(world)}"
+        if time.monotonic() >= self._next_check:
+            self._next_check = time.monotonic() + WORLD_CHECK_EVERY
+            w.check_world()
+        self.progress.update()
+        return None
 
     def _apply_kills(self) -> None:
         w = self.watch

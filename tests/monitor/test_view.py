@@ -48,7 +48,7 @@ def scene() -> MissionState:
 
 def test_the_view_shows_every_part_of_the_picture():
     out = text_of(render(scene()))
-    assert "muster · smoke" in out and "t =    12.0 s (x5)" in out
+    assert "muster · smoke" in out and "t =    12.0 s (x5.0)" in out
     assert "1/4 tasks" in out and "robots 2/3 alive" in out and "(3 rejected)" in out
     assert "[██████░░░░░░░░░░░░░░░░░░]  25%" in out  # progress: 1 of 4
     lines = out.splitlines()
@@ -61,9 +61,9 @@ def test_the_view_shows_every_part_of_the_picture():
     assert "40%" in line("executing", "look", "r3")
     assert "(2/2)" in line("forming", "meet", "r1✓, r3")
     line("active", "carry-can", "needs 1")
-    line("achieved", "push-box", "done @ 9.0s")
-    assert "dead" in line("r2 ", "grip push")
-    assert "15%" in line("r1 ", "forming", "meet (0)")
+    line("achieved", "push-box", "@9.0s")
+    assert "killed" in line("r2 ", "gripper")
+    assert "15%" in line("r1 ", "forming", "meet (0)") and "meet: waiting for r3" in out
     line("meet", "forming", "r1", "r1✓, r3")  # the coalitions table
     line("look", "working", "r3")
     line("✖ r2 killed")
