@@ -2,8 +2,9 @@
 
 Works on `muster up` runs and on `muster sim` runs alike: both write events.jsonl and
 mission.toml (summary.json is optional). Plots go into the run directory: gantt.png (tasks per
-robot, coalitions, kills) and trajectories.png (robot tracks from the log's `pose` records,
-drawn by world.render; skipped with a note when the log has no poses).
+robot to the run's end, coalitions, hand-overs, kills, revives, stalls: monitor.gantt) and
+trajectories.png (robot tracks from the log's `pose` records, drawn by world.render; skipped
+with a note when the log has no poses).
 """
 
 from __future__ import annotations
@@ -95,7 +96,11 @@ def build_report(run_dir: str | Path, *, check: bool = False, plots: bool = True
 def _plots(report: Report, events, mission, tr) -> None:
     from monitor.gantt import plot_gantt
 
-    report.plots.append(str(plot_gantt(events, mission, report.run_dir / "gantt.png")))
+    from .stall import run_stall_bound
+
+    # The launcher's own bound, so the shaded stalls are the spans `muster up` would stop for.
+    report.plots.append(str(plot_gantt(events, mission, report.run_dir / "gantt.png",
+                                       stall_bound=run_stall_bound(mission))))
     moved = {r: pts for r, pts in tr.items() if len({(p[1], p[2]) for p in pts}) > 1}
     if not moved:
         report.notes.append("trajectories.png skipped: the log has no robot movement "
