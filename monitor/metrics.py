@@ -9,6 +9,7 @@ given in wall seconds, which is what a person waiting for the recovery experienc
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from .events import Event
@@ -173,3 +174,37 @@ def losses(events: list[Event]) -> dict:
     deaths += [{"robot": r, "at": t, "killed": False} for r, t in lost.items()]
     return {"deaths": sorted(deaths, key=lambda d: (d["at"], d["robot"])), "link_cuts": cuts}
 
+
+ObjectTrack = list[tuple[float, float, float, float]]  # (t, x, y, theta)
+
+
+def object_tracks(events: list[Event]) -> dict[str, ObjectTrack]:
+    """Each box's and item's `object` samples, in log order (real runs only: `muster sim` logs
+    have none)."""
+    out: dict[str, ObjectTrack] = {}
+    for e in events:
+        if e["kind"] == "object":
+            out.setdefault(e["id"], []).append((e["t"], float(e["x"]), float(e["y"]),
+                                                float(e.get("theta", 0.0))))
+    return out
+
+
+def death_spots(events: list[Event], starts: Mapping[str, tuple[float, float]] | None = None
+                ) -> list[tuple[str, float, float]]:
+    """(robot, x, y) where each dead robot was last seen before it died: its last pose at or
+    before its kill (when the log has one), else its death; its start pose in `starts` when it
+    never moved. Deaths as `losses` counts them (no link cuts, none after the run's end)."""
+    out = []
+    for d in losses(events)["deaths"]:
+        robot = d["robot"]
+        kills = [e["t"] for e in events if e["kind"] == "robot_killed" and e["robot"] == robot
+                 and e["t"] <= d["at"]]
+        until = kills[-1] if kills else d["at"]
+        last = None
+        for e in events:
+            if e["kind"] == "pose" and e["robot"] == robot and e["t"] <= until:
+                last = (float(e["x"]), float(e["y"]))
+        last = last or (starts or {}).get(robot)
+        if last is not None:
+            out.append((robot, *last))
+    return out

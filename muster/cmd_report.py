@@ -3,8 +3,9 @@
 Works on `muster up` runs and on `muster sim` runs alike: both write events.jsonl and
 mission.toml (summary.json is optional). Plots go into the run directory: gantt.png (tasks per
 robot to the run's end, coalitions, hand-overs, kills, revives, stalls: monitor.gantt) and
-trajectories.png (robot tracks from the log's `pose` records, drawn by world.render; skipped
-with a note when the log has no poses).
+trajectories.png (robot tracks from the log's `pose` records, boxes and items from its
+`object` records, death spots: world.trajectories; skipped with a note when the log has no
+poses).
 """
 
 from __future__ import annotations
@@ -106,10 +107,13 @@ def _plots(report: Report, events, mission, tr) -> None:
         report.notes.append("trajectories.png skipped: the log has no robot movement "
                             "(no pose records, or a zero-travel mission)")
         return
-    from world.render import plot_trajectories
+    from monitor.metrics import death_spots, object_tracks
+    from world.trajectories import plot_trajectories
 
-    report.plots.append(str(plot_trajectories(mission, tr, report.run_dir / "trajectories.png",
-                                              f"{mission.id}: trajectories")))
+    starts = {r.id: (r.pose[0], r.pose[1]) for r in mission.robots}
+    report.plots.append(str(plot_trajectories(
+        mission, tr, report.run_dir / "trajectories.png", f"{mission.id}: trajectories",
+        objects=object_tracks(events), deaths=death_spots(events, starts))))
 
 
 def print_report(r: Report) -> None:

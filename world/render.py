@@ -2,15 +2,15 @@
 
 `render_frame` draws one `WorldState` over its mission: arena, obstacles, zones, chargers,
 inspection points and dwell places, boxes (rotated) and items, robots coloured by the task they
-work on, and each coalition (robots on one task) joined by lines. `plot_trajectories` draws
-robot tracks over the same map; `muster report` reuses it for a run's trajectory plot.
+work on, and each coalition (robots on one task) joined by lines. `draw_map` is the map alone;
+`world.trajectories` draws a run's tracks over it for `muster report`.
 """
 
 from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib import patches  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from missions.model import Mission  # noqa: E402
@@ -25,8 +26,6 @@ from protocol.messages import WorldState  # noqa: E402
 
 IDLE_COLOUR = "#9e9e9e"
 _PALETTE = plt.get_cmap("tab20").colors
-
-Track = Sequence[tuple[float, float, float]]  # (t, x, y)
 
 
 def task_colour(task: str, mission: Mission | None = None) -> tuple[float, float, float] | str:
@@ -50,21 +49,24 @@ def _figure(mission: Mission, title: str) -> tuple[Figure, object]:
     ax.set_aspect("equal")
     ax.set_title(title, fontsize=9)
     ax.tick_params(labelsize=7)
-    _map(ax, mission)
+    draw_map(ax, mission)
     return fig, ax
 
 
-def _map(ax, mission: Mission) -> None:
+def draw_map(ax: Axes, mission: Mission) -> None:
+    """The mission's fixed world on `ax`: arena walls, zones, obstacles, chargers, inspection
+    points and dwell places (each zone's patch has gid "zone:<id>", each obstacle "obstacle")."""
     a = mission.arena
     ax.add_patch(patches.Rectangle((0, 0), a.width, a.height, fill=False, lw=1.5, ec="black"))
     for z in a.zones:
         r = z.rect
         ax.add_patch(patches.Rectangle((r.xmin, r.ymin), r.xmax - r.xmin, r.ymax - r.ymin,
-                                       fc="#c8e6c9", ec="#388e3c", lw=0.8, alpha=0.6))
+                                       fc="#c8e6c9", ec="#388e3c", lw=0.8, alpha=0.6,
+                                       gid=f"zone:{z.id}"))
         ax.text(r.xmin + 0.1, r.ymax - 0.1, z.id, fontsize=6, va="top", color="#1b5e20")
     for o in a.obstacles:
         ax.add_patch(patches.Rectangle((o.xmin, o.ymin), o.xmax - o.xmin, o.ymax - o.ymin,
-                                       fc="#424242", ec="black"))
+                                       fc="#424242", ec="black", gid="obstacle"))
     for c in a.chargers:
         ax.plot(*c.pos, marker="P", ms=8, color="#f9a825", mec="black", mew=0.5)
     for t in mission.tasks:
@@ -75,6 +77,15 @@ def _map(ax, mission: Mission) -> None:
         elif t.type == "dwell" and t.location is not None:
             ax.plot(*t.location, marker="o", ms=10, mfc="none", mec=task_colour(t.id, mission),
                     mew=1.2)
+
+
+def box_patch(x: float, y: float, theta: float, size: tuple[float, float],
+              **style) -> patches.Rectangle:
+    """A box of `size` (w, h) centred on (x, y), turned by theta (rad)."""
+    w, h = size
+    c, s = math.cos(theta), math.sin(theta)
+    return patches.Rectangle((x - (c * w - s * h) / 2.0, y - (s * w + c * h) / 2.0), w, h,
+                             angle=math.degrees(theta), **style)
 
 
 def render_frame(mission: Mission, state: WorldState, path: str | Path,
@@ -92,12 +103,8 @@ def render_frame(mission: Mission, state: WorldState, path: str | Path,
     radii = {it.id: it.radius for it in mission.items}
     for o in state.objects:
         if o.id in sizes:
-            w, h = sizes[o.id]
-            c, s = math.cos(o.theta), math.sin(o.theta)
-            x0 = o.x - (c * w - s * h) / 2.0
-            y0 = o.y - (s * w + c * h) / 2.0
-            ax.add_patch(patches.Rectangle((x0, y0), w, h, angle=math.degrees(o.theta),
-                                           fc="#a1887f", ec="#4e342e", lw=0.8))
+            ax.add_patch(box_patch(o.x, o.y, o.theta, sizes[o.id], fc="#a1887f", ec="#4e342e",
+                                   lw=0.8))
             ax.text(o.x, o.y, o.id, fontsize=5, ha="center", va="center")
         else:
             ax.add_patch(patches.Circle((o.x, o.y), radii.get(o.id, 0.1), fc="#ffb300",
@@ -134,24 +141,6 @@ def _anchor(mission: Mission, task_id: str, where: Mapping[str, tuple[float, flo
     if t.object and t.object in where:
         return where[t.object]
     return t.location
-
-
-def plot_trajectories(mission: Mission, tracks: Mapping[str, Track], path: str | Path,
-                      title: str = "") -> Path:
-    """Write a PNG of each robot's track ((t, x, y) samples) over the mission map."""
-    fig, ax = _figure(mission, title or f"{mission.id}: trajectories")
-    for k, (rid, track) in enumerate(sorted(tracks.items())):
-        if not track:
-            continue
-        col = _PALETTE[k % len(_PALETTE)]
-        xs = [p[1] for p in track]
-        ys = [p[2] for p in track]
-        ax.plot(xs, ys, color=col, lw=1.0, label=rid)
-        ax.plot(xs[0], ys[0], "o", color=col, ms=3)
-        ax.plot(xs[-1], ys[-1], "s", color=col, ms=4)
-    if tracks:
-        ax.legend(fontsize=5, loc="upper right", ncol=max(1, len(tracks) // 12))
-    return _save(fig, path)
 
 
 def _save(fig: Figure, path: str | Path) -> Path:

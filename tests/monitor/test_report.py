@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from monitor.events import EventLog
+from monitor.events import EventLog, event
+from monitor.metrics import death_spots, object_tracks
 from monitor.summary import SUMMARY_KEYS
 from muster.cmd_report import build_report
 
@@ -83,6 +84,24 @@ def test_report_from_wall_stamped_log_with_poses(tmp_path):
     assert rec["detection_s"] == pytest.approx(0.01) and rec["reassign_s"] == pytest.approx(0.03)
     assert r.summary["reallocations"] == 1 and r.summary["wall_seconds"] == pytest.approx(0.12)
     assert {Path(p).name for p in r.plots} == {"gantt.png", "trajectories.png"}
+
+
+def test_death_spots_and_object_tracks_for_the_trajectory_plot():
+    log = [event(0, "pose", robot="r1", x=1.0, y=1.0, battery=9.0),
+           event(2, "pose", robot="r1", x=2.0, y=1.5, battery=9.0),
+           event(2, "object", id="box1", x=4.0, y=4.0, theta=0.0, held_by=""),
+           event(3, "robot_killed", robot="r1"),
+           event(3.5, "pose", robot="r1", x=9.0, y=9.0, battery=9.0),  # its body, pushed on
+           event(3.6, "robot_dead", robot="r1"),
+           event(4, "robot_dead", robot="r2"),  # a cut: r2 comes back
+           event(5, "robot_alive", robot="r2"),
+           event(6, "robot_dead", robot="r3"),  # never moved
+           event(6, "object", id="box1", x=5.0, y=4.5, theta=0.25, held_by="r4"),
+           event(7, "run_end", achieved=False, reason="test"),
+           event(8, "robot_dead", robot="r4")]  # the shutdown
+    spots = death_spots(log, {"r3": (7.0, 7.0), "r4": (0.0, 0.0)})
+    assert spots == [("r1", 2.0, 1.5), ("r3", 7.0, 7.0)]
+    assert object_tracks(log) == {"box1": [(2, 4.0, 4.0, 0.0), (6, 5.0, 4.5, 0.25)]}
 
 
 def test_check_exit_codes(tmp_path):
