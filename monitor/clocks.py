@@ -1,12 +1,18 @@
-"""How long each task and robot has been in its state, and which executing tasks are stalled.
+"""How long each task and robot has been in its state, and which tasks are stalled.
 
-A task is **stalled** when it has been executing without progress for longer than the bound
-its members give it up by (missions.timing.stall_bound at its slowest member's speed: 20 s
-plus twice its nominal execution time). Progress, as the monitor can see it: the world reports
-more of the task done (or a new state), the coalition changes, a member picks up or puts down
-something, or a member gets STALL_MOVE nearer the task's end point than any member ever was
-since the last progress. That is the robots' own rule (agent.watchdog) seen from outside: a
-robot measures its distance to the goal of its current step, which the monitor does not know.
+A task is **stalled** when it has been worked on without progress for longer than the bound
+its members give it up by (missions.timing.stall_bound at its slowest member's speed: 20 s plus
+twice its nominal execution time). Worked on: executing, or forming with every member on it
+(its status names the task: on its way or at the start; a member still busy elsewhere makes the
+coalition wait, not stall); time between coalitions does not count. Progress, as the monitor
+can see it: the world reports more of the task done, the task reaches execution for the first
+time, a member picks up or puts down something, or a member gets STALL_MOVE nearer the point of
+the phase (the task's start while forming, its end while executing) than any member ever was
+since the last progress. A coalition that gives the task up and the next that takes it over
+continue one count, so a task that defeats coalition after coalition is marked, although each
+robot gives up within the same bound. This is the robots' own rule (agent.watchdog) seen from
+outside: a robot measures against the goal of its current step, which the monitor does not
+know.
 
 Pure: the reducer (monitor.state) feeds it what it sees, with the sim time.
 """
@@ -23,16 +29,20 @@ from missions.timing import stall_bound
 if TYPE_CHECKING:
     from .state import MissionState
 
+WORKING = ("forming", "executing")  # display states in which a task can stall
 STALL_MOVE = 0.3  # m nearer the task's end point than ever: an approach counts as progress
 WORLD_STEP = 0.01  # a rise of the world's progress that counts
 
 
 @dataclass
 class _Progress:
-    since: float  # sim time of the last progress
-    world: tuple[str, float]  # the world's (state, progress) then
-    crew: tuple  # (members, ready, carrying) then
-    best: float  # nearest a member came to the task's end point since then
+    quiet: float  # sim s worked on without progress (time between coalitions not counted)
+    seen: float  # sim time of the last observation
+    working: bool  # worked on at that observation
+    world: float  # the world's progress at the last progress
+    phase: int  # the furthest phase reached (0 forming, 1 executing)
+    carrying: tuple  # (member, object held) at the last progress
+    best: dict[int, float]  # per phase: nearest a member came to its point since then
 
 
 @dataclass(frozen=True)
@@ -66,14 +76,20 @@ class Clocks:
                 self.task_state(tid, st, known if known is not None else now)
             else:
                 self.task_state(tid, st, now)
-            if st == "executing":
-                live = [c for c in state.coalitions_of(tid) if c.executing]
-                c = live[-1] if live else None
-                members = tuple(self.member(state, r) for r in sorted(c.members)) if c else ()
-                self.executing(tid, (ti.world, ti.progress), members,
-                               frozenset(c.ready) if c else frozenset(), now)
+            if st in WORKING:
+                self._observe_work(state, tid, st, now)
         for rid, r in state.robots.items():
             self.robot_state(rid, "dead" if r.alive is False else (r.state or "?"), now)
+
+    def _observe_work(self, state: "MissionState", tid: str, st: str, now: float) -> None:
+        live = [c for c in state.coalitions_of(tid) if c.executing or st == "forming"]
+        c = live[-1] if live else None
+        members = tuple(self.member(state, r) for r in sorted(c.members)) if c else ()
+        if st == "forming" and not (c and all(state.robots[r].task == tid
+                                             for r in c.members)):
+            self.idle(tid, now)  # a member is busy elsewhere: the coalition waits for it
+            return
+        self.working(tid, st, state.tasks[tid].progress, members, now)
 
     def member(self, state: "MissionState", robot: str) -> Member:
         r = state.robots[robot]
@@ -85,31 +101,45 @@ class Clocks:
         old = self._task.get(task)
         if old is None or old[0] != state:
             self._task[task] = (state, now)
-        if state != "executing":
+        if state == "achieved":
             self._progress.pop(task, None)
+        elif state not in WORKING:
+            self.idle(task, now)
 
     def robot_state(self, robot: str, state: str, now: float) -> None:
         old = self._robot.get(robot)
         if old is None or old[0] != state:
             self._robot[robot] = (state, now)
 
-    def executing(self, task: str, world: tuple[str, float], members: tuple[Member, ...],
-                  ready: frozenset[str], now: float) -> None:
-        """An executing task as seen now: the world's (state, progress) and its members."""
-        end = self.mission.task_end(self.mission.task_by_id[task])
-        near = min((distance(m.pos, end) for m in members), default=math.inf)
-        crew = (frozenset(m.id for m in members), ready,
-                tuple(sorted((m.id, m.carrying) for m in members)))
+    def idle(self, task: str, now: float) -> None:
+        """Nobody works on the task now (between coalitions, or waiting for a member): the
+        time does not count, and what it had reached is kept."""
         p = self._progress.get(task)
-        if p is None or self._advanced(p, world, crew, near):
-            self._progress[task] = _Progress(now, world, crew, near)
-            return
-        p.best = min(p.best, near)
+        if p is not None:
+            p.seen, p.working = now, False
 
-    @staticmethod
-    def _advanced(p: _Progress, world: tuple[str, float], crew: tuple, near: float) -> bool:
-        return (world[0] != p.world[0] or world[1] >= p.world[1] + WORLD_STEP
-                or crew != p.crew or near <= p.best - STALL_MOVE)
+    def working(self, task: str, phase: str, world: float, members: tuple[Member, ...],
+                now: float) -> None:
+        """A task worked on as seen now: `phase` "forming" (every member on its way or at its
+        start) or "executing", the world's progress, its members. A coalition that gives the
+        task up and the next one that takes it over continue one count: what counts is the
+        task getting anywhere, not who tries."""
+        t = self.mission.task_by_id[task]
+        ph = 1 if phase == "executing" else 0
+        goal = self.mission.task_end(t) if ph else self.mission.task_start(t)
+        near = min((distance(m.pos, goal) for m in members), default=math.inf)
+        carrying = tuple(sorted((m.id, m.carrying) for m in members if m.carrying))
+        p = self._progress.get(task)
+        if p is None or (world >= p.world + WORLD_STEP or ph > p.phase
+                         or carrying != p.carrying
+                         or near <= p.best.get(ph, near) - STALL_MOVE):
+            self._progress[task] = _Progress(0.0, now, True, max(world, p.world if p else 0.0),
+                                             max(ph, p.phase if p else 0), carrying, {ph: near})
+            return
+        if p.working:
+            p.quiet += max(0.0, now - p.seen)
+        p.seen, p.working = now, True
+        p.best[ph] = min(p.best.get(ph, math.inf), near)
 
     def bound(self, task: str, members: tuple[Member, ...]) -> float:
         """Sim s without progress after which the task counts as stalled."""
@@ -130,16 +160,23 @@ class Clocks:
         return entry[1] if entry else None
 
     def without_progress(self, task: str, now: float) -> float | None:
-        """Sim s since the executing task last progressed (None when it is not executing)."""
+        """Sim s the task has been worked on since it last progressed (None when nobody works
+        on it now)."""
         p = self._progress.get(task)
-        return None if p is None else max(0.0, now - p.since)
+        if p is None or not p.working:
+            return None
+        return p.quiet + max(0.0, now - p.seen)
 
     def stalled(self, state: "MissionState") -> dict[str, float]:
-        """Executing tasks without progress for longer than their bound: task -> sim s."""
+        """Tasks worked on without progress for longer than their bound: task -> sim s."""
         out: dict[str, float] = {}
         for tid, p in self._progress.items():
-            idle = state.sim_time - p.since
-            members = tuple(self.member(state, r) for r in sorted(p.crew[0]))
-            if idle > self.bound(tid, members):
-                out[tid] = idle
+            quiet = self.without_progress(tid, state.sim_time)
+            if quiet is None:
+                continue
+            live = state.coalitions_of(tid)
+            members = tuple(self.member(state, r) for r in sorted(live[-1].members)) \
+                if live else ()
+            if quiet > self.bound(tid, members):
+                out[tid] = quiet
         return out

@@ -22,6 +22,10 @@ from protocol.keys import MONITOR_NODE, WORLD_NODE
 from .logtail import tail
 
 TAIL_EVERY = 0.5  # wall s between reads of the run's event log
+# wall s a "monitor stopped" end waits for the launcher's summary.json, which says why it
+# stopped the run (stalled, a timeout, Ctrl-C): it writes it once every process is down
+SUMMARY_WAIT = 10.0
+STOPPED = "monitor stopped"  # the monitor's run_end on SIGTERM (monitor.runtime)
 GONE_FOR = 3.0  # wall s the world and the monitor stay away before the run counts as ended
 
 
@@ -68,6 +72,7 @@ class RunSource:
         self._gone_since: float | None = None
         self._seen = False  # the world or the monitor was there once
         self.ended = ""
+        self._stopped: tuple[float, str] | None = None  # (seen at, text): awaiting the why
 
     def step(self, wait: float = 0.0) -> str | None:
         """Take in what arrived (waiting up to `wait` s for it); the run's end, once known."""
@@ -95,8 +100,24 @@ class RunSource:
         for rec in read_events_text(chunk[:cut]):
             if rec["kind"] == "robot_killed" and rec.get("robot") in self.state.robots:
                 self.state.killed(rec["robot"], now)
-            elif rec["kind"] == "run_end" and not self.ended:
-                self.ended = run_end_text(rec)
+            elif rec["kind"] == "run_end" and not self.ended and self._stopped is None:
+                if rec.get("achieved") or rec.get("reason") != STOPPED:
+                    self.ended = run_end_text(rec)
+                else:
+                    self._stopped = (now, run_end_text(rec))
+        if self._stopped is not None and not self.ended:
+            why = self._launcher_reason()
+            if why:
+                self.ended = f"run ended: {why}"
+            elif now - self._stopped[0] >= SUMMARY_WAIT:
+                self.ended = self._stopped[1]
+
+    def _launcher_reason(self) -> str:
+        try:
+            summary = json.loads((self.run_dir / "summary.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return ""
+        return str(summary.get("reason") or "") if isinstance(summary, dict) else ""
 
     def _watch_presence(self, now: float) -> None:
         present = {WORLD_NODE, MONITOR_NODE} & self.state.nodes

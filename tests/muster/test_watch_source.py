@@ -108,3 +108,26 @@ def test_without_a_run_directory_the_run_ends_when_world_and_monitor_are_gone():
     assert src.step() is None
     now[0] += 0.2
     assert src.step() == "run ended: the world and the monitor left"
+
+
+def test_a_stopped_monitor_s_end_waits_for_the_launcher_to_say_why(tmp_path):
+    from muster.watch_source import SUMMARY_WAIT
+
+    log = tmp_path / "events.jsonl"
+    write(log, event(0.0, "run_start", mission="smoke"),
+          event(116.7, "run_end", achieved=False, reason="monitor stopped"))
+    now = [0.0]
+    src = RunSource(QuietBus(), MissionState(smoke()), tmp_path, 0, lambda: now[0])
+    assert src.step() is None  # (the launcher is still stopping the processes)
+    (tmp_path / "summary.json").write_text(json.dumps(
+        {"achieved": False, "reason": "stalled: no task started for 100 sim s"}))
+    now[0] += 1.0
+    assert src.step() == "run ended: stalled: no task started for 100 sim s"
+    other = tmp_path / "other"
+    other.mkdir()
+    write(other / "events.jsonl", event(9.0, "run_end", achieved=False,
+                                        reason="monitor stopped"))
+    src = RunSource(QuietBus(), MissionState(smoke()), other, 0, lambda: now[0])
+    assert src.step() is None
+    now[0] += SUMMARY_WAIT
+    assert src.step() == "run ended: monitor stopped (at 9.0 s)"  # no launcher: as it is
