@@ -34,14 +34,41 @@ class Target:
 def resolve_target(connect: str | None, mission: str | None,
                    run_dir: str | None = None, root: Path | None = None) -> Target:
     """--connect/--mission, completed from a run directory's pids.json (the latest under runs/
-    unless --run-dir names one). UsageError when neither says enough."""
+    unless --run-dir names one). UsageError when neither says enough, and when the endpoint
+    would come from a run that is over ("no active run in ...", read from its directory)."""
+    from .active_run import active_run
     from .rundir import RUNS_ROOT, RunDir, latest_run
 
     if connect and mission:
         return Target(connect, mission, Path(run_dir) if run_dir else None)
-    rd = RunDir(Path(run_dir)) if run_dir else latest_run(root or RUNS_ROOT)
-    table = rd.read_table()
+    if connect is None:  # the run's own router: only while the run goes on
+        rd, table = active_run(run_dir, root or RUNS_ROOT)
+    else:
+        rd = RunDir(Path(run_dir)) if run_dir else latest_run(root or RUNS_ROOT)
+        table = rd.read_table()
     return Target(connect or table.router, mission or table.mission, rd.path)
+
+
+# ms a watcher waits for a router that does not answer (Zenoh's default here is 5 s); one that
+# refuses the connection is reported at once (muster.endpoint_probe).
+WATCH_CONNECT_MS = 1500
+
+
+def open_bus(target: Target):
+    """A passive client of the target's router; UsageError, within WATCH_CONNECT_MS, if none."""
+    from protocol.bus import BusError
+    from protocol.zenoh_bus import ZenohBus
+
+    from .endpoint_probe import refused
+
+    if refused(target.endpoint):
+        raise UsageError(f"nobody listens at {target.endpoint} (connection refused): is the "
+                         "run up, and is that its router's endpoint?")
+    try:
+        return ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint,
+                        connect_timeout_ms=WATCH_CONNECT_MS)
+    except (BusError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
 
 
 def load_target_mission(bus, target: Target, timeout: float = 1.0):
@@ -63,13 +90,8 @@ def open_state(target: Target, listen: float = 0.0):
     """A passive bus, a reducer attached to it and seeded from snapshots; (bus, state)."""
     from monitor.attach import attach, fetch_snapshots
     from monitor.state import MissionState
-    from protocol.bus import BusError
-    from protocol.zenoh_bus import ZenohBus
 
-    try:
-        bus = ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint)
-    except (BusError, ValueError) as exc:
-        raise UsageError(str(exc)) from None
+    bus = open_bus(target)
     try:
         state = MissionState(load_target_mission(bus, target))
         attach(bus, state, time.time)
