@@ -88,11 +88,11 @@ def load_target_mission(bus, target: Target, timeout: float = 1.0):
 
 def open_state(target: Target, listen: float = 0.0):
     """A passive bus, a reducer attached to it and seeded from snapshots; (bus, state)."""
-    from monitor.attach import attach, fetch_snapshots
-    from monitor.state import MissionState
-
-    bus = open_bus(target)
+    bus = open_bus(target)  # (first: a router that is not there is told before any import)
     try:
+        from monitor.attach import attach, fetch_snapshots
+        from monitor.state import MissionState
+
         state = MissionState(load_target_mission(bus, target))
         attach(bus, state, time.time)
         state.rebuild(fetch_snapshots(bus), time.time())
