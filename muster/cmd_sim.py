@@ -8,6 +8,7 @@ import typer
 
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, user_errors
 from .sim.run import SimRequest, print_summary, run_sim
+from .timeouts import DEFAULT_SIM_TIMEOUT
 
 
 def register(app: typer.Typer) -> None:
@@ -28,7 +29,11 @@ def register(app: typer.Typer) -> None:
         duration_noise: float = typer.Option(0.0, "--duration-noise",
                                              help="Actual durations = nominal x U(1-x, 1+x), "
                                                   "unknown to the robots."),
-        max_time: float = typer.Option(1e5, "--max-time", help="Give up after this sim time."),
+        timeout: float = typer.Option(
+            DEFAULT_SIM_TIMEOUT, "--timeout", help="Give up after S sim seconds (exit 1): the "
+            "simulated clock, so that a run stays deterministic."),
+        max_time: Optional[float] = typer.Option(None, "--max-time", hidden=True,
+                                                 help="The old name of --timeout."),
         json_file: Optional[str] = typer.Option(None, "--json", help="Write the summary JSON."),
         run_dir: Optional[str] = typer.Option(None, "--run-dir",
                                               help="Where to write events.jsonl and summary "
@@ -42,7 +47,8 @@ def register(app: typer.Typer) -> None:
         """
         with user_errors(verbose):
             req = SimRequest(mission, robots, strategy, seed, tuple(kill), latency, loss,
-                             duplicate, reorder, duration_noise, max_time, json_file, run_dir)
+                             duplicate, reorder, duration_noise,
+                             timeout if max_time is None else max_time, json_file, run_dir)
             result, out_dir = run_sim(req)
         if not quiet:
             print_summary(result, out_dir)

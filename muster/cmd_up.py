@@ -7,6 +7,7 @@ from typing import Optional
 import typer
 
 from .errors import user_errors
+from .timeouts import DEFAULT_TIMEOUT
 
 
 def up(
@@ -28,8 +29,8 @@ def up(
         "(SIGSTOP, SIGCONT D s later), restart:monitor@T, restart:router@T, flood:ROBOT@T+D "
         "(a rogue signing as ROBOT sends duplicate, stale, reordered, foreign-version and "
         "malformed messages)."),
-    timeout: Optional[float] = typer.Option(None, "--timeout",
-                                            help="Give up after S wall seconds (exit 1)."),
+    timeout: float = typer.Option(
+        DEFAULT_TIMEOUT, "--timeout", help="Give up after S wall seconds (exit 1); 0: never."),
     router: Optional[str] = typer.Option(
         None, "--router", help="Use this router endpoint instead of starting one."),
     listen: Optional[str] = typer.Option(
@@ -67,7 +68,7 @@ def up(
     with user_errors(verbose):
         req = UpRequest(mission, robots=robots, strategy=strategy, speed=speed, seed=seed,
                         headless=headless, json_file=json_file, run_dir=run_dir,
-                        kills=tuple(kill), timeout=timeout, router=router, verbose=verbose,
+                        kills=tuple(kill), timeout=timeout or None, router=router, verbose=verbose,
                         ready_timeout=ready_timeout, journal=journal,
                         stall_timeout=stall_timeout, faults=tuple(fault), listen=listen,
                         agent_nice=agent_nice)

@@ -41,6 +41,7 @@ from .rundir import RunDir, RunTable
 from .disrupt import Disruptions
 from .faultplan import parse_faults
 from .stall import run_stall_bound
+from .timeouts import DEFAULT_TIMEOUT
 from .watch import RunWatch
 
 log = logging.getLogger("muster.up")
@@ -63,7 +64,7 @@ class UpRequest:
     json_file: str | None = None
     run_dir: str | None = None
     kills: tuple[str, ...] = ()
-    timeout: float | None = None  # wall seconds for the whole run
+    timeout: float | None = DEFAULT_TIMEOUT  # wall seconds for the whole run (None: never)
     router: str | None = None
     verbose: bool = False
     ready_timeout: float = 60.0  # wall seconds for every process to come up
@@ -122,7 +123,7 @@ class Launcher:
         if not req.speed > 0:
             raise UsageError(f"--speed must be > 0, got {req.speed}")
         if req.timeout is not None and not req.timeout > 0:
-            raise UsageError(f"--timeout must be > 0 seconds, got {req.timeout}")
+            raise UsageError(f"--timeout must be > 0 seconds (0: never), got {req.timeout}")
         if req.stall_timeout is not None and req.stall_timeout < 0:
             raise UsageError(f"--stall-timeout must be >= 0 sim seconds (0: never), got "
                              f"{req.stall_timeout}")
@@ -309,7 +310,7 @@ class Launcher:
                     return "interrupted"
                 if self.req.timeout is not None and \
                         time.monotonic() - self.t_launch > self.req.timeout:
-                    return f"timeout after {self.req.timeout:g} s"
+                    return f"timeout after {self.req.timeout:g} s (--timeout)"
                 if self.stall_bound > 0 and w.stalled_for() > self.stall_bound:
                     self.wall_end = time.monotonic()
                     return (f"stalled: no task started, advanced or achieved for "

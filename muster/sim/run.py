@@ -14,6 +14,7 @@ from missions.dump import dumps_mission
 
 from ..errors import UsageError
 from ..inputs import check_strategy, load_any, parse_kills
+from ..timeouts import DEFAULT_SIM_TIMEOUT
 from .engine import SimOptions, SimResult, Simulation
 
 
@@ -29,7 +30,7 @@ class SimRequest:
     duplicate: float = 0.0
     reorder: float = 0.0
     duration_noise: float = 0.0
-    max_time: float = 1e5
+    max_time: float = DEFAULT_SIM_TIMEOUT  # sim s (--timeout)
     json_file: str | None = None
     run_dir: str | None = None
 
@@ -42,6 +43,8 @@ def _check(req: SimRequest) -> None:
             raise UsageError(f"{name} {p}: expected a probability in [0, 1]")
     if req.latency < 0:
         raise UsageError(f"--latency {req.latency}: expected seconds >= 0")
+    if not req.max_time > 0:
+        raise UsageError(f"--timeout {req.max_time:g}: expected sim seconds > 0")
     if not 0.0 <= req.duration_noise < 1.0:
         raise UsageError(f"--duration-noise {req.duration_noise}: expected a value in [0, 1)")
 
