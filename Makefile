@@ -18,8 +18,11 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 install: $(STAMP)
 
+# Ctrl-C stops the demo: `muster up` exits 130 then, which is no failure here (the trap keeps
+# the recipe's shell alive to say so; the mission not achieved is still exit 1, an error).
 demo: $(STAMP)
-	$(BIN)/muster up missions/warehouse.toml --robots 8 --speed 10
+	@echo "muster is in $(BIN): \`source $(BIN)/activate\` for the tour of README.md"
+	trap : INT; $(BIN)/muster up missions/warehouse.toml --robots 8 --speed 10 || [ $$? -eq 130 ]
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)

@@ -58,7 +58,8 @@ def up(
     Waits until every process is up (liveliness), shows the live view (or progress lines with
     --headless), applies --kill at sim times, stops everything when the mission is achieved,
     on --timeout or Ctrl-C. Writes the run directory (pids.json, logs/, mission.toml,
-    events.jsonl, summary.json). Exit 0 achieved, 1 not achieved, 2 bad input. Example:
+    events.jsonl, summary.json). Exit 0 achieved, 1 not achieved, 2 bad input, 130 stopped
+    by Ctrl-C. Example:
 
         muster up missions/warehouse.toml --robots 8 --speed 10 --kill r3@20
     """

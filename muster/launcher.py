@@ -81,10 +81,15 @@ class UpOutcome:
     reason: str
     summary: dict
     run_dir: Path
+    stop_signal: int | None = None  # the signal (Ctrl-C: SIGINT) that stopped the run
 
     @property
     def exit_code(self) -> int:
-        return EXIT_OK if self.achieved else EXIT_NOT_ACHIEVED
+        """0 achieved; 128 + N stopped by signal N (130 for Ctrl-C, as a shell reports it: a
+        stop asked for is no failed mission); 1 not achieved."""
+        if self.achieved:
+            return EXIT_OK
+        return 128 + self.stop_signal if self.stop_signal else EXIT_NOT_ACHIEVED
 
 
 class Launcher:
@@ -108,6 +113,7 @@ class Launcher:
         self.watch: RunWatch | None = None
         self.progress = None
         self.interrupted = False
+        self.stop_signal: int | None = None
         self.t_launch = time.monotonic()
         self.wall_start = 0.0  # monotonic, when the world came up
         self.wall_end = 0.0
@@ -169,8 +175,9 @@ class Launcher:
                 signal.signal(s, h)
         return self._finish(reason)
 
-    def _on_signal(self, *_: object) -> None:
+    def _on_signal(self, signum: int, *_: object) -> None:
         self.interrupted = True
+        self.stop_signal = self.stop_signal or signum
 
     def _say(self, line: str) -> None:
         if self.progress is not None:
@@ -468,7 +475,8 @@ class Launcher:
         if self.req.json_file:
             Path(self.req.json_file).parent.mkdir(parents=True, exist_ok=True)
             Path(self.req.json_file).write_text(text, encoding="utf-8")
-        return UpOutcome(bool(summary["achieved"]), reason, summary, self.rd.path)
+        return UpOutcome(bool(summary["achieved"]), reason, summary, self.rd.path,
+                         self.stop_signal)
 
 
 def _is_run_end(line: bytes) -> bool:
