@@ -35,6 +35,7 @@ from monitor.invariants import check, fillable
 from monitor.latency import percentile
 from protocol.zenoh_config import DEFAULT_LEASE_MS
 
+from .bench_eta import about, expected_line, failover_minutes, up_run_minutes
 from .errors import UsageError, user_errors
 from .inputs import load_any
 from .sim.engine import SimOptions, simulate
@@ -192,6 +193,11 @@ def register(bench_app: typer.Typer) -> None:
             if not speed > 0:
                 raise UsageError(f"--speed must be > 0, got {speed}")
             fixed = load_any(mission, robots) if mission else None
+            size = len(fixed.robots) if fixed else robots
+            print(expected_line(failover_minutes(size, runs, speed),
+                                f"{runs} runs of {size} robots at --speed {speed:g}, "
+                                f"~{about(up_run_minutes(size, speed))} each; from runs at "
+                                "--speed 5 on 2 cores"), flush=True)
             out = []
             with tempfile.TemporaryDirectory(prefix="muster-failover-") as tmp:
                 work = Path(keep) if keep else Path(tmp)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import re
 import statistics
 import time
@@ -26,6 +27,7 @@ from agent.strategy import CoreConfig
 from missions.errors import MissionError, Problem
 from missions.psplib import SUITES, load_optimum_table, parse_sm, suite_dir, to_mission
 
+from .bench_eta import expected_line, quality_minutes
 from .errors import UsageError, user_errors
 from .inputs import check_strategy
 from .sim.engine import SimOptions, simulate
@@ -125,6 +127,17 @@ def run_suite(suite: Path, table: Path | None, strategy: str, limit: int | None,
     }
 
 
+def _expected(insts: list[Instance], jobs: int) -> str:
+    """The line that says how long the suite will take (muster.bench_eta)."""
+    activities = len(parse_sm(insts[0].path).jobs) - 2  # (the dummy source and sink)
+    workers = max(1, min(jobs, os.cpu_count() or 1))
+    return expected_line(quality_minutes(len(insts), activities, jobs),
+                         f"{len(insts)} instance{'s' if len(insts) > 1 else ''} of "
+                         f"{activities} activities on {workers} "
+                         f"worker{'s' if workers > 1 else ''}; j30 took 11 min with --jobs 2 "
+                         "on 2 cores")
+
+
 def _last(res: dict) -> str:
     d = res["deviation_pct"]
     return f"{res['instance']} {res['makespan']:g}" + ("" if d is None else f" ({d:+.1f}%)")
@@ -185,6 +198,8 @@ def register(bench_app: typer.Typer) -> None:
             table = Path(opt) if opt else find_optimum_table(suite_p)
             if table is not None and not table.exists():
                 raise UsageError(f"--opt {table}: no such file")
+            console.print(_expected(instances(suite_p, table, limit), jobs), markup=False,
+                          highlight=False, soft_wrap=True)
             report = run_suite(suite_p, table, strategy, limit, jobs, seed, console)
         print_table(report, console)
         if json_file:

@@ -39,6 +39,7 @@ from monitor.invariants import check, fillable
 from monitor.latency import allocation_latencies, award_latencies, percentile
 
 from . import inputs
+from .bench_eta import about, expected_line, scale_minutes, up_run_minutes
 from .errors import UsageError, user_errors
 from .sim.engine import SimOptions, simulate
 
@@ -222,6 +223,9 @@ def register(bench_app: typer.Typer) -> None:
                     # summary would then have been read as this run's)
                     raise UsageError(f"--keep {keep}: {', '.join(taken)} already there from "
                                      "an earlier bench; move it away or keep elsewhere")
+            each = ", ".join(f"{n} robots ~{about(up_run_minutes(n, speed))}" for n in sizes)
+            print(expected_line(scale_minutes(sizes, speed), f"{each}; from runs at --speed 5 "
+                                "on 2 cores"), flush=True)
             out: list[dict] = []
             with tempfile.TemporaryDirectory(prefix="muster-scale-") as tmp:
                 work = Path(keep) if keep else Path(tmp)
