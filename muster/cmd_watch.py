@@ -35,14 +35,41 @@ class Target:
 def resolve_target(connect: str | None, mission: str | None,
                    run_dir: str | None = None, root: Path | None = None) -> Target:
     """--connect/--mission, completed from a run directory's pids.json (the latest under runs/
-    unless --run-dir names one). UsageError when neither says enough."""
+    unless --run-dir names one). UsageError when neither says enough, and when the endpoint
+    would come from a run that is over ("no active run in ...", read from its directory)."""
+    from .active_run import active_run
     from .rundir import RUNS_ROOT, RunDir, latest_run
 
     if connect and mission:
         return Target(connect, mission, Path(run_dir) if run_dir else None)
-    rd = RunDir(Path(run_dir)) if run_dir else latest_run(root or RUNS_ROOT)
-    table = rd.read_table()
+    if connect is None:  # the run's own router: only while the run goes on
+        rd, table = active_run(run_dir, root or RUNS_ROOT)
+    else:
+        rd = RunDir(Path(run_dir)) if run_dir else latest_run(root or RUNS_ROOT)
+        table = rd.read_table()
     return Target(connect or table.router, mission or table.mission, rd.path)
+
+
+# ms a watcher waits for a router that does not answer (Zenoh's default here is 5 s); one that
+# refuses the connection is reported at once (muster.endpoint_probe).
+WATCH_CONNECT_MS = 1500
+
+
+def open_bus(target: Target):
+    """A passive client of the target's router; UsageError, within WATCH_CONNECT_MS, if none."""
+    from protocol.bus import BusError
+    from protocol.zenoh_bus import ZenohBus
+
+    from .endpoint_probe import refused
+
+    if refused(target.endpoint):
+        raise UsageError(f"nobody listens at {target.endpoint} (connection refused): is the "
+                         "run up, and is that its router's endpoint?")
+    try:
+        return ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint,
+                        connect_timeout_ms=WATCH_CONNECT_MS)
+    except (BusError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
 
 
 def load_target_mission(bus, target: Target, timeout: float = 1.0):
@@ -64,18 +91,13 @@ def open_state(target: Target, listen: float = 0.0):
     """A passive bus and a reducer seeded from the run's event log (when the run directory is
     here), attached to the bus and brought up to date from snapshots; (bus, state, the log's
     offset read up to)."""
-    from monitor.attach import attach, fetch_snapshots
-    from monitor.state import MissionState
-    from protocol.bus import BusError
-    from protocol.zenoh_bus import ZenohBus
-
-    from .watch_source import resume_from_log
-
+    bus = open_bus(target)  # (first: a router that is not there is told before any import)
     try:
-        bus = ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint)
-    except (BusError, ValueError) as exc:
-        raise UsageError(str(exc)) from None
-    try:
+        from monitor.attach import attach, fetch_snapshots
+        from monitor.state import MissionState
+
+        from .watch_source import resume_from_log
+
         state = MissionState(load_target_mission(bus, target))
         offset = resume_from_log(state, target.run_dir / "events.jsonl") \
             if target.run_dir is not None else 0
@@ -104,8 +126,10 @@ def watch(
                                              help="Stop after S seconds (default: Ctrl-C)."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
-    """Live view of a running mission: progress, tasks by state (the DAG frontier), robots,
-    coalitions, events, message rates. Ctrl-C to leave; the run is not affected.
+    """Live view of a running mission: tasks by state (stalled ones marked), robots (why idle),
+    coalitions, events, message rates, the arena map (m). Keys: ? lists them (1-5 tables, s/r
+    sort, / filter, Enter details and log tail, p pause, q leave). Ends when the run ends,
+    saying how; q or Ctrl-C leaves, the run is not affected.
 
     Example: muster watch --connect tcp/127.0.0.1:7447 --mission warehouse
     """

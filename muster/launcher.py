@@ -42,6 +42,7 @@ from .rundir import RunDir, RunTable
 from .disrupt import Disruptions
 from .faultplan import parse_faults
 from .stall import run_stall_bound
+from .timeouts import DEFAULT_TIMEOUT
 from .watch import RunWatch
 
 log = logging.getLogger("muster.up")
@@ -63,7 +64,7 @@ class UpRequest:
     json_file: str | None = None
     run_dir: str | None = None
     kills: tuple[str, ...] = ()
-    timeout: float | None = None  # wall seconds for the whole run
+    timeout: float | None = DEFAULT_TIMEOUT  # wall seconds for the whole run (None: never)
     router: str | None = None
     verbose: bool = False
     ready_timeout: float = 60.0  # wall seconds for every process to come up
@@ -80,10 +81,15 @@ class UpOutcome:
     reason: str
     summary: dict
     run_dir: Path
+    stop_signal: int | None = None  # the signal (Ctrl-C: SIGINT) that stopped the run
 
     @property
     def exit_code(self) -> int:
-        return EXIT_OK if self.achieved else EXIT_NOT_ACHIEVED
+        """0 achieved; 128 + N stopped by signal N (130 for Ctrl-C, as a shell reports it: a
+        stop asked for is no failed mission); 1 not achieved."""
+        if self.achieved:
+            return EXIT_OK
+        return 128 + self.stop_signal if self.stop_signal else EXIT_NOT_ACHIEVED
 
 
 class Launcher:
@@ -107,6 +113,7 @@ class Launcher:
         self.watch: RunWatch | None = None
         self.progress = None
         self.interrupted = False
+        self.stop_signal: int | None = None
         self.t_launch = time.monotonic()
         self.wall_start = 0.0  # monotonic, when the world came up
         self.wall_end = 0.0
@@ -122,7 +129,7 @@ class Launcher:
         if not req.speed > 0:
             raise UsageError(f"--speed must be > 0, got {req.speed}")
         if req.timeout is not None and not req.timeout > 0:
-            raise UsageError(f"--timeout must be > 0 seconds, got {req.timeout}")
+            raise UsageError(f"--timeout must be > 0 seconds (0: never), got {req.timeout}")
         if req.stall_timeout is not None and req.stall_timeout < 0:
             raise UsageError(f"--stall-timeout must be >= 0 sim seconds (0: never), got "
                              f"{req.stall_timeout}")
@@ -168,8 +175,9 @@ class Launcher:
                 signal.signal(s, h)
         return self._finish(reason)
 
-    def _on_signal(self, *_: object) -> None:
+    def _on_signal(self, signum: int, *_: object) -> None:
         self.interrupted = True
+        self.stop_signal = self.stop_signal or signum
 
     def _say(self, line: str) -> None:
         if self.progress is not None:
@@ -289,7 +297,9 @@ class Launcher:
         self._next_usage = time.monotonic()
         try:
             if self.progress.drives:  # the live view's event loop calls the step
-                return self.progress.run(self._supervise_step, self._on_signal)
+                # (leaving the view is Ctrl-C: the run stops, exit 130)
+                return self.progress.run(self._supervise_step,
+                                         lambda: self._on_signal(signal.SIGINT))
             self.progress.start()
             while (reason := self._supervise_step(0.05)) is None:
                 pass
@@ -322,7 +332,7 @@ class Launcher:
             return "interrupted"
         if self.req.timeout is not None and \
                 time.monotonic() - self.t_launch > self.req.timeout:
-            return f"timeout after {self.req.timeout:g} s"
+            return f"timeout after {self.req.timeout:g} s (--timeout)"
         if self.stall_bound > 0 and w.stalled_for() > self.stall_bound:
             self.wall_end = time.monotonic()
             return (f"stalled: no task started, advanced or achieved for "
@@ -478,7 +488,8 @@ class Launcher:
         if self.req.json_file:
             Path(self.req.json_file).parent.mkdir(parents=True, exist_ok=True)
             Path(self.req.json_file).write_text(text, encoding="utf-8")
-        return UpOutcome(bool(summary["achieved"]), reason, summary, self.rd.path)
+        return UpOutcome(bool(summary["achieved"]), reason, summary, self.rd.path,
+                         self.stop_signal)
 
 
 def _is_run_end(line: bytes) -> bool:
