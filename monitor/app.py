@@ -23,6 +23,7 @@ from rich.text import Text
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Container, Vertical
+from textual.css.query import NoMatches
 from textual.screen import ModalScreen
 from textual.widgets import DataTable, Input, Static
 
@@ -218,6 +219,12 @@ class MonitorApp(App[str]):
 
     def draw(self) -> None:
         """One frame: the header always; the tables and the map unless paused."""
+        try:
+            self._draw()
+        except NoMatches:  # (a timer that fires while the app shuts its screen down)
+            pass
+
+    def _draw(self) -> None:
         if self.frame is None or not self.paused:
             self.frame = Frame.of(self.source.state, self.clocks)
         frame = self.frame

@@ -20,7 +20,7 @@ from typing import Any
 
 from missions.model import Mission
 
-from .logtail import tail
+from .run_logs import tail_lines
 from .watch import RunWatch
 
 Say = Callable[[str], None]
@@ -96,7 +96,7 @@ class LiveApp:
         return f"run ended: {_ended(reason, self.watch)}"
 
     def log_tail(self, name: str, lines: int) -> list[str]:
-        return tail(self.run_dir.log(name), lines)
+        return tail_lines(self.run_dir.log(name), lines)
 
     def leave(self) -> None:
         assert self._interrupt is not None

@@ -65,6 +65,19 @@ def tail_start(path: Path, lines: int) -> int:
         return 0
 
 
+def tail_lines(path: Path, lines: int) -> list[str]:
+    """The last `lines` lines of a log as text ([] when there is no such file): what the live
+    view shows in a robot's or a task's details."""
+    try:
+        start = tail_start(path, lines)
+        with open(path, "rb") as fh:
+            fh.seek(start)
+            data = fh.read()
+    except OSError:
+        return []
+    return data.decode("utf-8", "replace").splitlines()
+
+
 def copy_from(path: Path, offset: int, write: Callable[[bytes], object]) -> int:
     """Write what the file holds from `offset` on; the new offset. A file cut shorter than
     `offset` (rewritten) is read from its start again."""

@@ -19,7 +19,7 @@ from typing import Any
 from monitor.state import MissionState
 from protocol.keys import MONITOR_NODE, WORLD_NODE
 
-from .logtail import tail
+from .run_logs import tail_lines
 
 TAIL_EVERY = 0.5  # wall s between reads of the run's event log
 # wall s a "monitor stopped" end waits for the launcher's summary.json, which says why it
@@ -133,7 +133,7 @@ class RunSource:
     def log_tail(self, name: str, lines: int) -> list[str]:
         if self.run_dir is None:
             return ["(no run directory: the logs are on the run's host)"]
-        return tail(self.run_dir / "logs" / f"{name}.log", lines)
+        return tail_lines(self.run_dir / "logs" / f"{name}.log", lines)
 
     def leave(self) -> None:
         pass

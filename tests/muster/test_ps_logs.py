@@ -83,6 +83,15 @@ def test_tail_starts_at_the_last_lines_with_or_without_a_final_newline(tmp_path)
         assert got == [b"", text[5:], text[2:], text, text]
 
 
+def test_tail_lines_are_the_last_lines_as_text(tmp_path) -> None:
+    from muster.run_logs import tail_lines
+
+    f = tmp_path / "x.log"
+    f.write_bytes("a\nbé\nccc\n".encode())
+    assert tail_lines(f, 2) == ["bé", "ccc"] and tail_lines(f, 9) == ["a", "bé", "ccc"]
+    assert tail_lines(tmp_path / "none.log", 3) == []
+
+
 def test_logs_prints_a_log_its_end_and_names_the_logs_there_are(tmp_path) -> None:
     run = write_run(tmp_path / "run", launcher_pid=dead_pid())
     (run / "logs" / "r1.log").write_text("".join(f"line {i}\n" for i in range(50)))
