@@ -48,9 +48,10 @@ def _colour(task: str, mission: Mission):
 
 
 def build_gantt(events: list[Event], mission: Mission, stall_bound: float = 0.0,
-                title: str = "") -> Figure:
+                title: str = "", reason: str = "") -> Figure:
     """The Gantt chart of `events` as a Figure; spans of `stall_bound` sim s or more without a
-    task started or achieved are shaded (0: no shading)."""
+    task started or achieved are shaded (0: no shading). `reason`: why the run ended, when the
+    log's own run_end does not say (the monitor stopped by the launcher only knows that)."""
     tl = timeline(events, stall_bound)
     robots = [r.id for r in mission.robots]
     row = {r: i for i, r in enumerate(robots)}
@@ -71,7 +72,7 @@ def build_gantt(events: list[Event], mission: Mission, stall_bound: float = 0.0,
     ax.set_xlabel("sim time (s)", fontsize=8)
     ax.tick_params(axis="x", labelsize=7)
     ax.grid(axis="x", lw=0.3, alpha=0.5)
-    ended = tl.reason.split(":")[0] or "log ends"
+    ended = (reason or tl.reason).split(":")[0] or "log ends"
     ax.set_title(title or f"{mission.id}: tasks per robot (run end {tl.end:.1f} s, {ended})",
                  fontsize=9)
     _legend(ax, stall_bound)
@@ -79,9 +80,9 @@ def build_gantt(events: list[Event], mission: Mission, stall_bound: float = 0.0,
 
 
 def plot_gantt(events: list[Event], mission: Mission, path: str | Path, title: str = "",
-               stall_bound: float = 0.0) -> Path:
+               stall_bound: float = 0.0, reason: str = "") -> Path:
     """Write the Gantt chart of `events` to `path` (PNG); returns the path."""
-    fig = build_gantt(events, mission, stall_bound, title)
+    fig = build_gantt(events, mission, stall_bound, title, reason)
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p)  # the layout is fixed in inches: no cropping, a known size

@@ -88,20 +88,26 @@ def build_report(run_dir: str | Path, *, check: bool = False, plots: bool = True
         launcher_kills=[k for k in saved.get("killed", []) if isinstance(k, dict)
                         and ("detection_ms" in k or "reassign_ms" in k)])
     if plots:
-        _plots(report, events, mission, tr)
+        _plots(report, events, mission, tr, saved)
     if check:
         report.violations = [str(v) for v in check_invariants(events, mission)]
     return report
 
 
-def _plots(report: Report, events, mission, tr) -> None:
+def _plots(report: Report, events, mission, tr, saved: dict[str, Any]) -> None:
     from monitor.gantt import plot_gantt
 
     from .stall import run_stall_bound
 
-    # The launcher's own bound, so the shaded stalls are the spans `muster up` would stop for.
+    # The launcher's own bound (the one it ran with, --stall-timeout, when its summary says),
+    # so the shaded stalls are the spans `muster up` would stop for; and its reason, which
+    # the monitor it stopped could not know.
+    bound = saved.get("stall_bound")
+    if not isinstance(bound, (int, float)) or isinstance(bound, bool):
+        bound = run_stall_bound(mission)
+    reason = saved.get("reason") if isinstance(saved.get("reason"), str) else ""
     report.plots.append(str(plot_gantt(events, mission, report.run_dir / "gantt.png",
-                                       stall_bound=run_stall_bound(mission))))
+                                       stall_bound=float(bound), reason=reason)))
     moved = {r: pts for r, pts in tr.items() if len({(p[1], p[2]) for p in pts}) > 1}
     if not moved:
         report.notes.append("trajectories.png skipped: the log has no robot movement "

@@ -479,6 +479,7 @@ class Launcher:
                               processes=list(table.processes.values()) if table else [],
                               started=w.started if w else None)
         summary["reason"] = reason
+        summary["stall_bound"] = self.stall_bound  # (sim s; the report shades stalls by it)
         summary["run_dir"] = str(self.rd.path)
         summary["resources"] = self.usage.to_json()
         summary["faults"] = self.disrupt.to_json() if self.disrupt is not None else []

@@ -231,6 +231,7 @@ def test_a_run_that_cannot_progress_ends_as_stalled_saying_what_is_stuck(procs, 
     assert run.rc == 1, run.output
     s = run.summary
     assert s["achieved"] is False and s["makespan"] is None
+    assert s["stall_bound"] == 150  # (the report shades the stalls by it)
     assert s["reason"].startswith("stalled: no task started, advanced or achieved for ")
     assert "free-crate" in s["reason"] and "gave it up" in s["reason"], s["reason"]
     stalls = [e for e in run.events if e["kind"] == "task_stalled"]

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from missions.loader import load_mission
 from monitor.events import EventLog, event
 from monitor.metrics import death_spots, object_tracks
 from monitor.summary import SUMMARY_KEYS
@@ -129,3 +130,38 @@ def test_check_exit_codes(tmp_path):
     (bad / "mission.toml").write_text("[mission]\nid = 'x'\nnonsense = 1\n")
     out = muster("report", str(bad), "--check")
     assert out.returncode == 2 and "mission.toml" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_the_gantt_shades_by_the_bound_the_launcher_ran_with_and_says_its_reason(
+        tmp_path, monkeypatch):
+    """A run stopped as stalled with --stall-timeout 50: the monitor's run_end only says it
+    was stopped; the launcher's summary says why and with which bound."""
+    import monitor.gantt
+
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(SMOKE, run / "mission.toml")
+    log = EventLog(run / "events.jsonl")
+    log.add(0, "run_start", mission="smoke", strategy="dptss", robots=["r1", "r2", "r3"], seed=0)
+    log.add(1, "task_achieved", task="carry-can", robots=["r2"])
+    log.add(70, "run_end", achieved=False, makespan=None, reason="monitor stopped")
+    log.close()
+    (run / "summary.json").write_text(json.dumps(
+        {"achieved": False, "reason": "stalled: push-box gave it up", "stall_bound": 50.0}))
+    seen: dict = {}
+    real = monitor.gantt.plot_gantt
+
+    def spy(events, mission, path, title="", stall_bound=0.0, reason=""):
+        seen.update(stall_bound=stall_bound, reason=reason)
+        return real(events, mission, path, title, stall_bound, reason)
+
+    monkeypatch.setattr(monitor.gantt, "plot_gantt", spy)
+    build_report(run)
+    assert seen == {"stall_bound": 50.0, "reason": "stalled: push-box gave it up"}
+    fig = monitor.gantt.build_gantt(
+        [event(0, "run_start"), event(1, "task_achieved", task="carry-can", robots=["r2"]),
+         event(70, "run_end", achieved=False, reason="monitor stopped")],
+        load_mission(SMOKE), stall_bound=50.0, reason=seen["reason"])
+    ax = fig.axes[0]
+    assert "stalled" in ax.get_title() and "monitor stopped" not in ax.get_title()
+    assert [a for a in ax.get_children() if a.get_gid() == "stall"]  # 1 -> 70: 69 s >= 50
