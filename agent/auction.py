@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from missions.model import Mission, Task
+from missions.roles import scarcest_first
 from protocol.messages import Member, Role
 
 from .coalition import robot_sort_key
@@ -42,8 +43,7 @@ class Round:
     def award(self, mission: Mission, alive: set[str]) -> list[Member] | None:
         """Cheapest bidders per role; None when some role cannot be filled."""
         bidders = {r: c for r, c in self.bids.items() if r in alive and r not in self.members}
-        order = sorted(range(len(self.roles)), key=lambda i: sum(
-            mission.robot_type(r).has_all(self.roles[i].caps) for r in bidders))
+        order = scarcest_first(mission, self.roles, bidders)
         used: set[str] = set()
         members: list[Member] = []
         for i in order:
@@ -57,10 +57,6 @@ class Round:
                 used.add(r)
                 members.append(Member(robot=r, role=self.role_map[i], cost=bidders[r]))
         return sorted(members, key=lambda mb: robot_sort_key(mb.robot))
-
-
-def suitable_robots(mission: Mission, roles: tuple[Role, ...], robots: set[str]) -> set[str]:
-    return {r for r in robots if any(mission.robot_type(r).has_all(ro.caps) for ro in roles)}
 
 
 def missing_roles(task: Task, missing: list[int]) -> tuple[tuple[Role, ...], tuple[int, ...]]:

@@ -9,6 +9,7 @@ never sleeps and never touches a socket; the same events in the same order give 
 from __future__ import annotations
 
 import math
+import random
 from collections.abc import Iterable
 from dataclasses import replace
 
@@ -22,17 +23,15 @@ from .beliefs import Beliefs, OpenAuction, TaskState
 from .classify import Classifier
 from .coalition import Coalition, robot_sort_key
 from .costs import task_cost
-from .dptss import Dptss
+from . import strategies
 from .events import (Action, BodyUpdate, Event, Listen, PeerJoined, PeerLost, PeerMessage,
                      Publish, Resync, Start, Tick, WakeUp, WorldObjects, WorldTask)
 from .execution import Body as BodyState
 from .execution import Controller
-from .greedy import Greedy
 from .strategy import CoreConfig, Strategy, View
 from .parking import park_spot
 from .watchdog import TRAVEL_ALLOWANCE, StallWatch, is_obstruction
 
-STRATEGIES: dict[str, type[Strategy]] = {"dptss": Dptss, "greedy": Greedy}
 # sim s after a command for a task before a body not on that task counts as refused (the
 # command and the body's report take a round trip through the bus and the world)
 RESEND_AFTER = 2.0
@@ -47,9 +46,10 @@ def coalition_order(c: Coalition) -> tuple[float, str]:
 
 class DecisionCore:
     def __init__(self, mission: Mission, robot: str, strategy: str = "dptss",
-                 config: CoreConfig | None = None):
-        if strategy not in STRATEGIES:
-            raise ValueError(f"unknown strategy {strategy!r}; known: {', '.join(STRATEGIES)}")
+                 config: CoreConfig | None = None, *, options: object = None, seed: int = 0):
+        """`strategy` by its registered name (agent.strategies), with `options` of its options
+        type (None: the defaults); `seed` seeds the strategy's random source with the id."""
+        spec = strategies.get(strategy)
         self.mission = mission
         self.me = robot
         self.config = config or CoreConfig()
@@ -58,8 +58,10 @@ class DecisionCore:
         rt = mission.robot_type(robot)
         pose = mission.robot_by_id[robot].pose
         self.body = BodyState(pose[0], pose[1], rt.battery.capacity)
-        self.view = View(mission, robot, self.b, self.cls, self.body, self.config)
-        self.strategy: Strategy = STRATEGIES[strategy](self.view)
+        self.view = View(mission, robot, self.b, self.cls, self.body, self.config,
+                         rng=random.Random(f"{seed}:{robot}"))
+        self.strategy: Strategy = spec.make(self.view, spec.defaults() if options is None
+                                            else options)
         self.round: Round | None = None
         self.pending: tuple[str, str, float] | None = None  # (task, auction id, forget at)
         self.waiting: tuple[str, float] | None = None  # (task, take the lead at)
@@ -613,7 +615,7 @@ class DecisionCore:
             # takes the award as its next task then; any other award it declines. (Queueing
             # behind a task still forming made coalitions wait for members that came late.)
             if cur.state == "executing" and len(others) == 1 \
-                    and not self.queued and self.strategy.name == "dptss":
+                    and not self.queued and self.strategy.plans_ahead:
                 self.queued.append(c.auction_id)  # my next task, after the current one
             else:
                 self._emit(Leave(task=c.task, auction_id=c.auction_id, reason="declined"))

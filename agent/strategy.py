@@ -2,15 +2,18 @@
 
 The core owns the protocol mechanics (auctions, bids, coalitions, execution); a strategy only
 answers three questions: which task should I pursue now (and do I lead its auction), what do I
-bid when someone calls for bids, and when should I be woken up to reconsider.
+bid when someone calls for bids, and when should I be woken up to reconsider. Strategies are
+registered by name with their options (agent.strategies).
 """
 
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
+import random
+from dataclasses import dataclass, field
 
 from missions.model import Mission, Point
+from missions.roles import suitable_robots
 from missions.timing import STALL_AFTER
 
 from .beliefs import Beliefs, OpenAuction
@@ -54,26 +57,17 @@ class CoreConfig:
     status_period: float = 20.0
     status_on_change: bool = True  # also publish a status whenever state or task changes ...
     status_min_gap: float = 1.0  # s: ... but at most once per gap (changes meanwhile coalesce)
-    initial_passes: int = 400  # look-ahead improvement passes for the first plan
-    repair_passes: int = 8  # ... and for a re-plan after reality departed from the plan
-    # The same where plans include travel (list-schedule passes, each over the whole mission).
-    # Fewer would be cheaper, but 4/2 lengthened `muster sim` makespans by 4.7 % on average at
-    # 100 robots (6 seeds; 4 of them longer) while 10-50 robots showed only noise.
-    travel_initial_passes: int = 400  # (the look-ahead takes at most 12; the number seeds it)
-    travel_repair_passes: int = 8
-    plan_tolerance: float = 0.25  # s: deviation from the plan that triggers a re-plan
-    travel_tolerance: float = 2.0  # s: the same where plans include travel estimates
-    stall_grace: float = 1.5  # s: an active task untouched this long is led by whoever is best
     # s without progress (plus twice the task's duration) after which a member gives its
     # task up (agent.watchdog), and how far it then backs away from the task's object
     stall_after: float = STALL_AFTER
     back_off: float = 1.5
-    low_battery: float = 0.15  # fraction of capacity under which a robot goes to charge
 
 
 @dataclass
 class View:
-    """What a strategy may read (it must not mutate any of it)."""
+    """What a strategy may read (it must not mutate any of it), and its own random source:
+    seeded from the run's seed and the robot's id, so that `muster sim` stays deterministic for
+    a seed and no two robots draw the same numbers."""
 
     mission: Mission
     me: str
@@ -81,6 +75,7 @@ class View:
     classifier: Classifier
     body: Body
     config: CoreConfig
+    rng: random.Random = field(default_factory=random.Random)
 
     def my_free_at(self, now: float) -> tuple[float, Point]:
         """When and where this robot is free: now and here, or its commitments' end."""
@@ -94,9 +89,13 @@ class View:
 
 class Strategy(abc.ABC):
     name: str = "?"
+    # A busy robot may take an award as its next task, queued behind its current one (a
+    # strategy that plans ahead bids for its next task while the current one executes)
+    plans_ahead: bool = False
 
-    def __init__(self, view: View):
+    def __init__(self, view: View, options: object = None):
         self.view = view
+        self.options = options
 
     @abc.abstractmethod
     def select(self, now: float) -> Selection | None:
@@ -114,12 +113,7 @@ class Strategy(abc.ABC):
         """Whose answer an auctioneer waits for: the suitable robots alive that are not in a
         coalition already (those answer only when they want the task, and a round does not
         wait for them)."""
-        from .auction import suitable_robots
-
         b = self.view.beliefs
         busy = b.busy_robots()
         return {r for r in suitable_robots(self.view.mission, roles, b.alive)
                 if r not in busy and r != self.view.me}
-
-    def note_selected(self, task: str, now: float) -> None:
-        """The core acted on a selection (opened an auction / waits for the lead)."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from missions.model import Mission, Task
+from missions.roles import type_can_do
 
 if TYPE_CHECKING:
     from .state import MissionState
@@ -17,12 +17,6 @@ if TYPE_CHECKING:
 BUSY = ("travelling", "executing", "auctioning", "bidding")
 OPEN = ("active", "auctioned")
 TAKEN = ("forming", "executing")
-
-
-def can_do(mission: Mission, robot_type: str, task: Task) -> bool:
-    """The robot type fills at least one of the task's roles."""
-    rt = mission.robot_types[robot_type]
-    return any(rt.has_all(role.caps) for role in task.roles)
 
 
 def idle_reason(state: "MissionState", robot: str, states: dict[str, str]) -> str:
@@ -47,7 +41,7 @@ def idle_reason(state: "MissionState", robot: str, states: dict[str, str]) -> st
     if r.task and r.state != "idle":
         return ""
     mine = [t for t in state.mission.tasks
-            if states[t.id] != "achieved" and can_do(state.mission, r.type, t)]
+            if states[t.id] != "achieved" and type_can_do(state.mission, r.type, t)]
     if not mine:
         return "nothing left it can do"
     open_ = [t.id for t in mine if states[t.id] in OPEN]

@@ -29,7 +29,8 @@ from missions.psplib import SUITES, load_optimum_table, parse_sm, suite_dir, to_
 
 from .bench_eta import expected_line, quality_minutes
 from .errors import UsageError, user_errors
-from .inputs import check_strategy
+from .strategy_cli import opt_option, opts_file_option, strategy_option
+from .strategy_cli import resolve as resolve_strategy
 from .sim.engine import SimOptions, simulate
 
 BENCH_CONFIG = CoreConfig(status_period=0.0, status_on_change=False)
@@ -70,12 +71,12 @@ def instances(suite: Path, table: Path | None, limit: int | None) -> list[Instan
     return out[:limit] if limit else out
 
 
-def run_one(args: tuple[Instance, str, int]) -> dict:
-    inst, strategy, seed = args
+def run_one(args: tuple[Instance, str, object, int]) -> dict:
+    inst, strategy, options, seed = args
     t0 = time.perf_counter()
     mission = to_mission(parse_sm(inst.path))
-    r = simulate(mission, SimOptions(strategy=strategy, seed=seed, config=BENCH_CONFIG,
-                                     max_time=1e5))
+    r = simulate(mission, SimOptions(strategy=strategy, strategy_options=options, seed=seed,
+                                     config=BENCH_CONFIG, max_time=1e5))
     dev = None
     if inst.optimum and r.achieved:
         dev = (r.makespan - inst.optimum) / inst.optimum * 100.0
@@ -86,11 +87,11 @@ def run_one(args: tuple[Instance, str, int]) -> dict:
 
 
 def run_suite(suite: Path, table: Path | None, strategy: str, limit: int | None, jobs: int,
-              seed: int, console: Console) -> dict:
+              seed: int, console: Console, options: object = None) -> dict:
     insts = instances(suite, table, limit)
     t0 = time.perf_counter()
     results: list[dict] = []
-    work = [(i, strategy, seed) for i in insts]
+    work = [(i, strategy, options, seed) for i in insts]
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TextColumn("{task.fields[last]}"), console=console,
                   transient=False) as progress:
@@ -173,7 +174,9 @@ def register(bench_app: typer.Typer) -> None:
         opt: Optional[str] = typer.Option(None, "--opt", help="Optimum table: j30opt.sm, "
                                           "jXXhrs.sm or 'instance makespan' lines (default: "
                                           "<suite>opt.sm or <suite>hrs.sm beside the suite)."),
-        strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+        strategy: str = strategy_option(),
+        strategy_opt: list[str] = opt_option(),
+        strategy_opts: Optional[str] = opts_file_option(),
         limit: Optional[int] = typer.Option(None, "--limit", help="Only the first N instances."),
         jobs: int = typer.Option(1, "--jobs", "-j", help="Parallel worker processes."),
         seed: int = typer.Option(0, "--seed"),
@@ -186,7 +189,7 @@ def register(bench_app: typer.Typer) -> None:
         """
         console = Console(stderr=False)
         with user_errors():
-            check_strategy(strategy)
+            strategy, options = resolve_strategy(strategy, strategy_opt, strategy_opts)
             if jobs < 1:
                 raise UsageError(f"--jobs {jobs}: expected at least 1")
             if limit is not None and limit < 1:
@@ -200,7 +203,7 @@ def register(bench_app: typer.Typer) -> None:
                 raise UsageError(f"--opt {table}: no such file")
             console.print(_expected(instances(suite_p, table, limit), jobs), markup=False,
                           highlight=False, soft_wrap=True)
-            report = run_suite(suite_p, table, strategy, limit, jobs, seed, console)
+            report = run_suite(suite_p, table, strategy, limit, jobs, seed, console, options)
         print_table(report, console)
         if json_file:
             Path(json_file).parent.mkdir(parents=True, exist_ok=True)

@@ -13,6 +13,8 @@ import typer
 
 from .errors import UsageError, user_errors
 from .inputs import check_strategy
+from .strategy_cli import opt_option, strategy_option
+from .strategy_cli import resolve as resolve_strategy
 
 LISTENING = "AGENT_LISTENING"  # subscribed, token declared; waiting for the world's clock
 READY = "AGENT_READY"  # core started (peers' snapshots merged), answering snapshot queries
@@ -27,7 +29,10 @@ def agent(
     mission_file: Path = typer.Option(..., "--mission", "-m", help="Mission TOML file."),
     connect: list[str] = typer.Option(
         ..., "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
-    strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+    strategy: str = strategy_option(),
+    strategy_opt: list[str] = opt_option(),
+    seed: int = typer.Option(0, "--seed", help="Seeds the strategy's random source (with "
+                                               "the robot's id)."),
     robots: Optional[int] = typer.Option(
         None, "--robots", help="Resize the fleet to N robots (as the world's --robots)."),
     world_timeout: float = typer.Option(
@@ -57,12 +62,15 @@ def agent(
             raise UsageError(f"--nice must be within 0..19, got {nice}")
         if nice:
             os.nice(nice)
-        run_agent(robot, mission_file, connect, strategy=strategy, robots=robots,
+        name, options = resolve_strategy(strategy, strategy_opt)
+        run_agent(robot, mission_file, connect, strategy=name, options=options, seed=seed,
+                  robots=robots,
                   world_timeout=world_timeout, log_file=log_file, journal=journal,
                   verbose=verbose)
 
 
 def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: str = "dptss",
+              options: object = None, seed: int = 0,
               robots: int | None = None, world_timeout: float = 60.0,
               log_file: Path | None = None, journal: Path | None = None,
               verbose: bool = False) -> None:
@@ -83,7 +91,7 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
         raise UsageError(f"--id {robot!r}: no such robot in mission {mission.id!r} "
                          f"({known}{more}); use --robots N to resize the fleet")
     check_strategy(strategy)
-    core = DecisionCore(mission, robot, strategy)
+    core = DecisionCore(mission, robot, strategy, options=options, seed=seed)
     try:
         bus = ZenohBus(robot, mission.id, connect)
     except BusError as exc:

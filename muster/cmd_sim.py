@@ -8,6 +8,8 @@ import typer
 
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, user_errors
 from .sim.run import SimRequest, print_summary, run_sim
+from .strategy_cli import opt_option, opts_file_option, strategy_option
+from .strategy_cli import resolve as resolve_strategy
 from .timeouts import DEFAULT_SIM_TIMEOUT
 
 
@@ -17,7 +19,9 @@ def register(app: typer.Typer) -> None:
         mission: str = typer.Argument(..., help="Mission file (.toml) or PSPLIB instance (.sm)."),
         robots: Optional[int] = typer.Option(None, "--robots", "-n",
                                              help="Override the fleet size (r1..rN)."),
-        strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+        strategy: str = strategy_option(),
+        strategy_opt: list[str] = opt_option(),
+        strategy_opts: Optional[str] = opts_file_option(),
         seed: int = typer.Option(0, "--seed", help="Random seed: one seed, one run."),
         kill: list[str] = typer.Option([], "--kill", help="ROBOT@SECONDS: kill a robot at a "
                                                           "sim time (repeatable)."),
@@ -46,9 +50,13 @@ def register(app: typer.Typer) -> None:
         Example: muster sim missions/warehouse.toml --robots 8 --kill r3@20 --json out.json
         """
         with user_errors(verbose):
-            req = SimRequest(mission, robots, strategy, seed, tuple(kill), latency, loss,
-                             duplicate, reorder, duration_noise,
-                             timeout if max_time is None else max_time, json_file, run_dir)
+            name, options = resolve_strategy(strategy, strategy_opt, strategy_opts)
+            req = SimRequest(mission=mission, robots=robots, strategy=name,
+                             strategy_options=options, seed=seed, kills=tuple(kill),
+                             latency=latency, loss=loss, duplicate=duplicate, reorder=reorder,
+                             duration_noise=duration_noise,
+                             max_time=timeout if max_time is None else max_time,
+                             json_file=json_file, run_dir=run_dir)
             result, out_dir = run_sim(req)
         if not quiet:
             print_summary(result, out_dir)

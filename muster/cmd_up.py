@@ -7,6 +7,8 @@ from typing import Optional
 import typer
 
 from .errors import user_errors
+from .strategy_cli import opt_option, opts_file_option, strategy_option
+from .strategy_cli import resolve as resolve_strategy
 from .timeouts import DEFAULT_TIMEOUT
 
 
@@ -14,7 +16,9 @@ def up(
     mission: str = typer.Argument(..., help="Mission file (.toml) or PSPLIB instance (.sm)."),
     robots: Optional[int] = typer.Option(None, "--robots", "-n",
                                          help="Override the fleet size (r1..rN)."),
-    strategy: str = typer.Option("dptss", "--strategy", "-s", help="dptss or greedy."),
+    strategy: str = strategy_option(),
+    strategy_opt: list[str] = opt_option(),
+    strategy_opts: Optional[str] = opts_file_option(),
     speed: float = typer.Option(1.0, "--speed", help="Sim seconds per wall second."),
     seed: int = typer.Option(0, "--seed", help="Seed of the world's random choices."),
     headless: bool = typer.Option(False, "--headless",
@@ -67,7 +71,9 @@ def up(
     from .up_report import print_outcome
 
     with user_errors(verbose):
-        req = UpRequest(mission, robots=robots, strategy=strategy, speed=speed, seed=seed,
+        name, options = resolve_strategy(strategy, strategy_opt, strategy_opts)
+        req = UpRequest(mission, robots=robots, strategy=name, strategy_options=options,
+                        speed=speed, seed=seed,
                         headless=headless, json_file=json_file, run_dir=run_dir,
                         kills=tuple(kill), timeout=timeout or None, router=router, verbose=verbose,
                         ready_timeout=ready_timeout, journal=journal,

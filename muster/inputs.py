@@ -58,11 +58,12 @@ def parse_sizes(text: str, minimum: int, example: str) -> list[int]:
 
 
 def check_strategy(strategy: str) -> str:
-    """`--strategy NAME`: one of the decision core's strategies."""
-    from agent.core import STRATEGIES
+    """`--strategy NAME`: one of the registered strategies (agent.strategies)."""
+    from agent import strategies
 
-    if strategy not in STRATEGIES:
-        raise UsageError(f"--strategy {strategy!r}: expected one of {', '.join(STRATEGIES)}")
+    if strategy not in strategies.names():
+        raise UsageError(f"--strategy {strategy!r}: expected one of "
+                         f"{', '.join(strategies.names())}")
     return strategy
 
 

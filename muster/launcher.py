@@ -42,6 +42,7 @@ from .rundir import RunDir, RunTable
 from .disrupt import Disruptions
 from .faultplan import parse_faults
 from .stall import run_stall_bound
+from .strategy_cli import argv as strategy_argv
 from .timeouts import DEFAULT_TIMEOUT
 from .watch import RunWatch
 
@@ -58,6 +59,7 @@ class UpRequest:
     mission: str
     robots: int | None = None
     strategy: str = "dptss"
+    strategy_options: object = None  # its options object (muster.strategy_cli.resolve)
     speed: float = 1.0
     seed: int = 0
     headless: bool = False
@@ -212,7 +214,8 @@ class Launcher:
         for r in self.mission.robots:
             self._spawn(r.id, "agent", muster_argv(
                 "agent", "--id", r.id, "--mission", mission_file, "--connect", endpoint,
-                "--strategy", self.req.strategy, "--log", str(self.rd.log(r.id)), "-v",
+                *strategy_argv(self.req.strategy, self.req.strategy_options),
+                "--seed", str(self.req.seed), "--log", str(self.rd.log(r.id)), "-v",
                 "--nice", str(self.req.agent_nice),
                 *(("--journal", str(self.rd.journal(r.id))) if self.req.journal else ())))
         self._wait_tokens([r.id for r in self.mission.robots])

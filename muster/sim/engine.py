@@ -69,6 +69,7 @@ class SimOptions:
     kills: tuple[tuple[str, float], ...] = ()  # (robot, sim time)
     max_time: float = 1e6  # sim seconds; the run stops unachieved past this
     config: CoreConfig = field(default_factory=CoreConfig)
+    strategy_options: object = None  # the strategy's options object (None: its defaults)
 
 
 @dataclass
@@ -139,7 +140,8 @@ class Simulation:
             lambda node, alive: self.observer.on_liveliness(self.net.now, node, alive))
         families = ("status", "intent", "auction", "award", "leave", "task")
         for r in robot_ids:
-            core = DecisionCore(m, r, self.o.strategy, self.o.config)
+            core = DecisionCore(m, r, self.o.strategy, self.o.config,
+                                options=self.o.strategy_options, seed=self.o.seed)
             self.cores[r] = core
             bus = net.bus(r, m.id)
             self.buses[r] = bus

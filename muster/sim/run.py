@@ -23,6 +23,7 @@ class SimRequest:
     mission: str
     robots: int | None = None
     strategy: str = "dptss"
+    strategy_options: object = None  # (muster.strategy_cli.resolve)
     seed: int = 0
     kills: tuple[str, ...] = ()
     latency: float = 0.0
@@ -58,7 +59,8 @@ def run_sim(req: SimRequest) -> tuple[SimResult, Path]:
     out.mkdir(parents=True, exist_ok=True)
     (out / "mission.toml").write_text(dumps_mission(mission), encoding="utf-8")
     latency = (0.0, req.latency) if req.latency > 0 else 0.0
-    opts = SimOptions(strategy=req.strategy, seed=req.seed, latency=latency, loss=req.loss,
+    opts = SimOptions(strategy=req.strategy, strategy_options=req.strategy_options,
+                      seed=req.seed, latency=latency, loss=req.loss,
                       duplicate=req.duplicate, reorder=req.reorder,
                       duration_noise=req.duration_noise, kills=kills, max_time=req.max_time)
     result = Simulation(mission, opts, event_log=out / "events.jsonl").run()

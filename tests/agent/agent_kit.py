@@ -38,9 +38,10 @@ def task(tid: str, caps: str, n: int, dur: float, deps: tuple[str, ...] = ()) ->
 
 
 def started_core(mission, robot: str, strategy: str = "dptss",
-                 config: CoreConfig = QUIET) -> tuple[DecisionCore, list]:
+                 config: CoreConfig = QUIET, options: object = None
+                 ) -> tuple[DecisionCore, list]:
     """A core that saw every robot join and started at t=0; returns it and its first actions."""
-    core = DecisionCore(mission, robot, strategy, config)
+    core = DecisionCore(mission, robot, strategy, config, options=options)
     for r in mission.robots:
         if r.id != robot:
             core.handle(PeerJoined(0.0, r.id))

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from agent.beliefs import Beliefs
 from agent.classify import Classifier
 from agent.lookahead import make_plan
+from agent.strategies.dptss import DptssOptions
 from agent.strategy import CoreConfig
 from agent.sgs import Job, Problem, critical_path_bound, improve, justify, makespan, serial_sgs
 from agent.sgs import activity_list, latest_finish
@@ -128,7 +129,7 @@ def test_the_stall_fallback_honours_a_hold_once_not_every_re_plan_that_postpones
                 makespan=6.0, order=("t",), alive=frozenset({"r1", "r2"}))
     st.current_plan = lambda now: held
     assert st._unstick(0.5) is None and st._unstick(2.0) is None  # held back until 1.0
-    grace = core.config.stall_grace
+    grace = st.options.stall_grace
     # A re-plan moved the start past now: still stalled since the first hold.
     postponed = replace(held, tasks={"t": replace(held.tasks["t"], start=1.0 + 2 * grace)})
     st.current_plan = lambda now: postponed
@@ -229,7 +230,7 @@ def test_the_fast_robots_mode_look_ahead_plans_exactly_as_the_plain_one(seed, ta
 def test_plans_with_travel_take_their_own_number_of_passes(monkeypatch):
     """Pool plans (zero travel) improve over many passes; list schedules with travel take few
     (each covers the whole mission and more did not shorten the sim's makespans)."""
-    import agent.dptss as dptss
+    import agent.strategies.dptss as dptss
 
     asked: list[int] = []
 
@@ -238,17 +239,16 @@ def test_plans_with_travel_take_their_own_number_of_passes(monkeypatch):
         return make_plan(b, cls, t0, passes)
 
     monkeypatch.setattr(dptss, "make_plan", spy)
-    config = CoreConfig(status_period=0.0, status_on_change=False, initial_passes=9,
-                        travel_initial_passes=3)
-    started_core(load_mission(REPO / "missions" / "warehouse.toml"), "r1", config=config)
-    started_core(to_mission(parse_sm(f"{J30}/j301_1.sm")), "r1", config=config)
+    options = dptss.DptssOptions(initial_passes=9, travel_initial_passes=3)
+    started_core(load_mission(REPO / "missions" / "warehouse.toml"), "r1", options=options)
+    started_core(to_mission(parse_sm(f"{J30}/j301_1.sm")), "r1", options=options)
     assert asked == [3, 9]
 
 
 def _reference_deviation(st, now: float):
     """`Dptss._deviation` as first written: one pass over the plan at every call."""
     b, p = st.view.beliefs, st.plan
-    tol = st.view.config.plan_tolerance if p.mode == "pool" else st.view.config.travel_tolerance
+    tol = st.options.plan_tolerance if p.mode == "pool" else st.options.travel_tolerance
     if p.alive != frozenset(b.alive) or st._plan_penalties != b.penalties:
         return now
     for tid, end in st.plan_fixed.items():
@@ -320,7 +320,7 @@ def test_with_travel_an_early_start_is_no_deviation_and_a_late_one_is():
     from missions.generate import random_mission
 
     m = random_mission(12, 6, seed=4)
-    tol = CoreConfig().travel_tolerance
+    tol = DptssOptions().travel_tolerance
     strat, planned, _ = _first_task_started(m, 0.0)
     assert planned > tol + 1.0  # (travel first: an early start is possible)
     strat, planned, started = _first_task_started(m, -(tol + 1.0))
@@ -345,7 +345,7 @@ def test_every_matching_a_robot_acts_on_is_the_one_its_beliefs_give_now(monkeypa
     afresh would give. (A memo shared by the cores of one process, keyed by the plan's id,
     handed robots stale matchings: ids are reused once plans are freed, and the key missed who
     could take a next task.)"""
-    from agent.dptss import Dptss
+    from agent.strategies.dptss import Dptss
     from missions.generate import random_mission
     from muster.sim.engine import SimOptions, simulate
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from agent.strategies.dptss import DptssOptions
 from agent.strategy import CoreConfig
 from missions.generate import random_mission
 from missions.psplib import DATA_DIR, parse_sm, to_mission
@@ -15,7 +16,8 @@ from muster.sim.engine import SimOptions, simulate
 
 J30 = DATA_DIR / "j30"
 
-CFG = CoreConfig(status_period=0.0, status_on_change=False, initial_passes=30, repair_passes=4)
+CFG = CoreConfig(status_period=0.0, status_on_change=False)
+FEW_PASSES = DptssOptions(initial_passes=30, repair_passes=4)
 
 
 @st.composite
@@ -30,8 +32,10 @@ def scenarios(draw):
     robots = [r.id for r in mission.robots]
     kills = draw(st.lists(st.tuples(st.sampled_from(robots), st.floats(0.0, 30.0)),
                           max_size=2, unique_by=lambda k: k[0]))
+    strategy = draw(st.sampled_from(["dptss", "greedy"]))
     opts = SimOptions(
-        strategy=draw(st.sampled_from(["dptss", "greedy"])), seed=seed,
+        strategy=strategy, strategy_options=FEW_PASSES if strategy == "dptss" else None,
+        seed=seed,
         latency=(0.0, draw(st.sampled_from([0.0, 0.005, 0.05]))),
         duplicate=draw(st.sampled_from([0.0, 0.05])),
         reorder=draw(st.sampled_from([0.0, 0.05])),

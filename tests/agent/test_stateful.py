@@ -9,12 +9,14 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
+from agent.strategies.dptss import DptssOptions
 from agent.strategy import CoreConfig
 from missions.generate import random_mission
 from monitor.invariants import check
 from muster.sim.engine import SimOptions, Simulation
 
-CFG = CoreConfig(status_period=0.0, status_on_change=False, initial_passes=20, repair_passes=4)
+CFG = CoreConfig(status_period=0.0, status_on_change=False)
+FEW_PASSES = DptssOptions(initial_passes=20, repair_passes=4)
 SAFETY = ("achieved-once", "achieved-kept", "single-coalition")
 
 
@@ -28,7 +30,8 @@ class Team(RuleBasedStateMachine):
     def setup(self, seed, tasks, robots, strategy, latency, dup, reorder):
         self.mission = random_mission(tasks, robots, seed=seed)
         self.sim = Simulation(self.mission, SimOptions(
-            strategy=strategy, seed=seed, latency=(0.0, latency), duplicate=dup,
+            strategy=strategy, strategy_options=FEW_PASSES if strategy == "dptss" else None,
+            seed=seed, latency=(0.0, latency), duplicate=dup,
             reorder=reorder, max_time=3000.0, config=CFG))
         self.sim.start()
         self.done = False

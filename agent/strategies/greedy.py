@@ -7,12 +7,14 @@ only coordination.
 
 from __future__ import annotations
 
-from .beliefs import OpenAuction
-from .classify import can_fill_types, type_counts
-from .coalition import robot_sort_key
-from .costs import reach_time
-from .dptss import _my_role
-from .strategy import BidDecision, Selection, Strategy
+from missions.roles import first_role
+
+from ..beliefs import OpenAuction
+from ..classify import can_fill_types, type_counts
+from ..coalition import robot_sort_key
+from ..costs import reach_time
+from ..strategy import BidDecision, Selection, Strategy
+from . import StrategySpec
 
 
 class Greedy(Strategy):
@@ -71,8 +73,14 @@ class Greedy(Strategy):
             return BidDecision(reason="unsuitable")
         if v.me in v.beliefs.busy_robots():
             return BidDecision(reason="busy")
-        role = _my_role(v.mission, task, v.me, auction.roles)
+        role = first_role(v.mission, v.me, auction.roles)
         if role < 0:
             return BidDecision(reason="unsuitable")
         rt = v.mission.robot_type(v.me)
         return BidDecision(role, reach_time(v.mission, rt, v.body.pos, now, now, task))
+
+
+SPEC = StrategySpec(
+    name="greedy",
+    summary="baseline: the nearest task a robot can do, first come first served",
+    make=lambda view, options: Greedy(view, options))

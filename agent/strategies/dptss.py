@@ -17,12 +17,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .beliefs import OpenAuction
-from .classify import critical_list
-from .coalition import robot_sort_key
-from .costs import FAILURE_PENALTY, SWITCH_PENALTY, energy_cost, task_cost
-from .lookahead import Plan, fixed_tasks, make_plan
-from .strategy import BidDecision, Selection, Strategy
+from missions.roles import assign_roles, first_role
+
+from ..beliefs import OpenAuction
+from ..classify import critical_list
+from ..coalition import robot_sort_key
+from ..costs import FAILURE_PENALTY, SWITCH_PENALTY, energy_cost, task_cost
+from ..lookahead import Plan, fixed_tasks, make_plan
+from ..strategy import BidDecision, Selection, Strategy
+from . import StrategySpec
 
 DUE_EPS = 1e-6
 # Matchings by everything they read (`Dptss._match_inputs`), shared by the cores of one process:
@@ -51,11 +54,28 @@ class Assignment:
         return self.leads[task]
 
 
+@dataclass(frozen=True)
+class DptssOptions:
+    """DPTSS's knobs (`--strategy-opt KEY=VALUE`)."""
+
+    initial_passes: int = 400  # look-ahead improvement passes for the first plan
+    repair_passes: int = 8  # ... and for a re-plan after reality departed from the plan
+    # The same where plans include travel (list-schedule passes, each over the whole mission).
+    # Fewer would be cheaper, but 4/2 lengthened `muster sim` makespans by 4.7 % on average at
+    # 100 robots (6 seeds; 4 of them longer) while 10-50 robots showed only noise.
+    travel_initial_passes: int = 400  # (the look-ahead takes at most 12; the number seeds it)
+    travel_repair_passes: int = 8
+    plan_tolerance: float = 0.25  # s: deviation from the plan that triggers a re-plan
+    travel_tolerance: float = 2.0  # s: the same where plans include travel estimates
+    stall_grace: float = 1.5  # s: an active task untouched this long is led by whoever is best
+
+
 class Dptss(Strategy):
     name = "dptss"
+    plans_ahead = True
 
-    def __init__(self, view):
-        super().__init__(view)
+    def __init__(self, view, options: DptssOptions | None = None):
+        super().__init__(view, options or DptssOptions())
         self.plan: Plan | None = None
         self.plan_fixed: dict[str, float] = {}
         self.replans = 0
@@ -87,7 +107,7 @@ class Dptss(Strategy):
         dev = None if self.plan is None else self._deviation(now)
         if self.plan is None or dev is not None:
             first = self.plan is None
-            cfg = self.view.config
+            cfg = self.options
             if b.mission.zero_travel:
                 passes = cfg.initial_passes if first else cfg.repair_passes
             else:
@@ -125,8 +145,8 @@ class Dptss(Strategy):
         b, p = self.view.beliefs, self.plan
         assert p is not None
         # With travel, the plan's times are estimates of driving too: allow them more slack.
-        tol = self.view.config.plan_tolerance if p.mode == "pool" else \
-            self.view.config.travel_tolerance
+        tol = self.options.plan_tolerance if p.mode == "pool" else \
+            self.options.travel_tolerance
         # With travel, a start earlier than planned is no news: its robots were planned for it,
         # and its early end is (the achievement check). Re-planning on it was two re-plans in
         # three on generated missions, and made no plan better.
@@ -229,7 +249,7 @@ class Dptss(Strategy):
                 free_members = [r for r in members if r in pool]
                 if len(members) != len(pt.members) or not free_members:
                     continue
-                roles = _roles_for(m, ts.task, members)
+                roles = assign_roles(m, ts.task, members)
                 if roles is None:
                     continue
                 lead = min(free_members, key=robot_sort_key)
@@ -273,7 +293,7 @@ class Dptss(Strategy):
         for t in active:
             if t not in due:
                 due[t] = max(now, plan.tasks[t].start) if t in plan.tasks else now
-        stuck = [t for t in active if now - due[t] >= v.config.stall_grace]
+        stuck = [t for t in active if now - due[t] >= self.options.stall_grace]
         if not stuck:
             return None
         tid = min(stuck, key=lambda t: (plan.rank(t), t))
@@ -330,7 +350,7 @@ class Dptss(Strategy):
         if b.live_coalition(auction.task) is not None:  # recruiting for a coalition in need
             need = self.assignment(now).task_of(v.me)
             if need is None or need[0] == auction.task:
-                role = _my_role(v.mission, task, v.me, auction.roles)
+                role = first_role(v.mission, v.me, auction.roles)
                 if role >= 0:
                     return BidDecision(role, cost)
             return BidDecision(reason="committed")
@@ -338,7 +358,7 @@ class Dptss(Strategy):
         if mine is not None and mine[0] == auction.task:
             return BidDecision(_role_index(task, auction.roles, mine[1]), cost)
         if mine is None:
-            role = _my_role(v.mission, task, v.me, auction.roles)
+            role = first_role(v.mission, v.me, auction.roles)
             if role >= 0:  # not needed elsewhere now: help, but let planned robots come first
                 return BidDecision(role, cost + SWITCH_PENALTY)
         return BidDecision(reason="committed")
@@ -350,7 +370,7 @@ class Dptss(Strategy):
         a clearly better task (its cost plus the switching penalty)."""
         v, b = self.view, self.view.beliefs
         mine = [c for c in b.commitments(v.me)]
-        role = _my_role(v.mission, task, v.me, auction.roles)
+        role = first_role(v.mission, v.me, auction.roles)
         if role < 0 or any(c.task == auction.task for c in mine):
             return BidDecision(reason="busy")  # (a member never bids to recruit itself)
         # (Asked even when the answer cannot be used: the matching may re-plan now, and a robot
@@ -377,7 +397,7 @@ class Dptss(Strategy):
         plan = self.plan
         if plan is None:
             return []
-        cfg = self.view.config
+        cfg = self.options
         out = [t + cfg.stall_grace for t in self._due_at.values() if t + cfg.stall_grace > now]
         start = plan.next_start(now + DUE_EPS)
         if start is not None:
@@ -436,30 +456,6 @@ def _fill(m, task, pool: list[str], pools: dict[str, int]) -> list[tuple[str, in
     return chosen
 
 
-def _roles_for(m, task, members: list[str]) -> list[tuple[str, int]] | None:
-    """Give each planned member a role it can fill (scarcest roles first)."""
-    left = list(members)
-    out: list[tuple[str, int]] = []
-    for i in sorted(range(len(task.roles)), key=lambda i: sum(
-            m.robot_type(r).has_all(task.roles[i].caps) for r in members)):
-        role = task.roles[i]
-        cands = [r for r in left if m.robot_type(r).has_all(role.caps)][:role.count]
-        if len(cands) < role.count:
-            return None
-        for r in cands:
-            left.remove(r)
-            out.append((r, i))
-    return out
-
-
-def _my_role(m, task, me: str, roles) -> int:
-    rt = m.robot_type(me)
-    for i, role in enumerate(roles):
-        if rt.has_all(role.caps):
-            return i
-    return -1
-
-
 def _role_index(task, roles, task_role: int) -> int:
     """Map a role index of the task onto the auction's role list (identical unless recruiting)."""
     want = task.roles[task_role].caps
@@ -467,3 +463,14 @@ def _role_index(task, roles, task_role: int) -> int:
         if tuple(role.caps) == tuple(want):
             return i
     return 0
+
+
+def _make(view, options: DptssOptions) -> Dptss:
+    return Dptss(view, options)
+
+
+SPEC = StrategySpec(
+    name="dptss",
+    summary="DEMIR-CF's Dynamic Priority-based Task Selection Scheme (look-ahead schedule, "
+            "critical list, contract-net coalitions)",
+    make=_make, options=DptssOptions)

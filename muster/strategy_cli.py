@@ -1,0 +1,56 @@
+"""The `--strategy`, `--strategy-opt` and `--strategy-opts` options every command that runs
+robots takes (up, sim, agent, the benches), their help and choices from the strategy registry
+(agent.strategies), and how they are passed on to each robot's process."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from .errors import UsageError
+
+
+def strategy_help() -> str:
+    from agent import strategies
+
+    return "Allocation strategy: " + strategies.help_text() + "."
+
+
+def strategy_option() -> Any:
+    return typer.Option("dptss", "--strategy", "-s", help=strategy_help())
+
+
+def opt_option() -> Any:
+    return typer.Option([], "--strategy-opt", help="KEY=VALUE: an option of the strategy "
+                        "(repeatable; docs/core.md lists each strategy's options).")
+
+
+def opts_file_option() -> Any:
+    return typer.Option(None, "--strategy-opts", help="TOML file with a table per strategy "
+                        "(\\[dptss] initial_passes = 100); --strategy-opt overrides it.")
+
+
+def resolve(name: str, pairs: list[str] | tuple[str, ...] = (),
+            file: str | Path | None = None) -> tuple[str, Any]:
+    """The strategy's name and options object as asked; UsageError (exit 2) when wrong."""
+    from agent import strategies
+
+    try:
+        spec, options = strategies.resolve(name, pairs, Path(file) if file else None)
+    except strategies.OptionError as exc:
+        raise UsageError(str(exc)) from None
+    except ValueError as exc:
+        raise UsageError(f"--strategy {name!r}: {exc}") from None
+    return spec.name, options
+
+
+def argv(name: str, options: Any) -> list[str]:
+    """The arguments that give a robot's process the same strategy and options."""
+    from agent import strategies
+
+    out = ["--strategy", name]
+    for pair in strategies.to_pairs(strategies.get(name), options):
+        out += ["--strategy-opt", pair]
+    return out

@@ -1,0 +1,97 @@
+"""The strategy contract (as the bus contract suite is for buses): every registered strategy,
+the toy of docs/core.md among them, runs small missions in `muster sim` and must achieve them,
+start no task before its dependencies are achieved, give every member a role it can fill, keep
+the run's invariants, and give the same run for the same seed."""
+
+from __future__ import annotations
+
+import pytest
+
+from agent import strategies
+from agent.strategy import CoreConfig
+from missions.generate import random_mission
+from missions.loader import load_mission
+from missions.psplib import parse_sm, suite_dir, to_mission
+from monitor.invariants import check
+from muster.sim.engine import SimOptions, simulate
+from tests.agent import toy_strategy  # noqa: F401 (registers "first")
+from tests.monitor.statekit import ROOT
+
+FAST = CoreConfig(status_period=0.0, status_on_change=False)
+MISSIONS = {
+    "smoke": lambda: load_mission(ROOT / "missions/smoke.toml"),
+    "heavy-boxes": lambda: load_mission(ROOT / "missions/heavy-boxes.toml"),
+    "random-8x5": lambda: random_mission(8, 5, seed=4),
+    "j301_1": lambda: to_mission(parse_sm(suite_dir("j30") / "j301_1.sm")),
+}
+
+
+def run(strategy: str, mission_name: str, seed: int = 1, options: object = None):
+    mission = MISSIONS[mission_name]()
+    return mission, simulate(mission, SimOptions(strategy=strategy, strategy_options=options,
+                                                 seed=seed, config=FAST, max_time=5000.0))
+
+
+@pytest.mark.parametrize("mission_name", list(MISSIONS))
+@pytest.mark.parametrize("strategy", strategies.names())
+def test_every_strategy_achieves_small_missions_by_the_rules(strategy, mission_name):
+    mission, r = run(strategy, mission_name)
+    assert r.achieved, (strategy, mission_name, r.makespan)
+    assert check(r.events, mission) == []
+    tasks = mission.task_by_id
+    done: dict[str, float] = {}
+    for e in r.events:
+        if e["kind"] == "task_achieved":
+            done.setdefault(e["task"], e["t"])
+        elif e["kind"] == "task_started":
+            missing = [d for d in tasks[e["task"]].deps if d not in done]
+            assert not missing, f"{e['task']} started at {e['t']} before {missing}"
+        elif e["kind"] == "award":
+            task = tasks[e["task"]]
+            for robot, role in e["roles"].items():
+                assert mission.robot_type(robot).has_all(task.roles[role].caps), (e, robot)
+
+
+@pytest.mark.parametrize("strategy", strategies.names())
+def test_every_strategy_is_deterministic_for_a_seed(strategy):
+    runs = [run(strategy, "random-8x5", seed=7)[1] for _ in range(2)]
+    strip = [[{k: v for k, v in e.items() if k != "wall"} for e in r.events] for r in runs]
+    assert strip[0] == strip[1] and runs[0].makespan == runs[1].makespan
+
+
+def test_a_strategy_draws_from_its_own_seeded_random_source():
+    """The toy's pick=random draws from the view's source: seeded from the run's seed and the
+    robot's id, the same for a seed, and another for another seed."""
+    opts = toy_strategy.FirstOptions(pick="random")
+    first = run("first", "random-8x5", 1, opts)[1]
+    again = run("first", "random-8x5", 1, opts)[1]
+    other = run("first", "random-8x5", 2, opts)[1]
+    order = [[e["task"] for e in r.events if e["kind"] == "award"] for r in (first, again, other)]
+    assert order[0] == order[1] and order[0] != order[2]
+    assert first.achieved and other.achieved
+
+
+def test_options_reach_every_core_and_unknown_ones_are_refused():
+    spec, opts = strategies.resolve("dptss", ["initial_passes=7", "plan_tolerance=0.5"])
+    assert (opts.initial_passes, opts.plan_tolerance) == (7, 0.5)
+    assert strategies.to_pairs(spec, opts) == ["initial_passes=7", "plan_tolerance=0.5"]
+    with pytest.raises(strategies.OptionError, match="no option 'nope'"):
+        strategies.resolve("dptss", ["nope=1"])
+    with pytest.raises(strategies.OptionError, match="expected int"):
+        strategies.resolve("dptss", ["initial_passes=many"])
+    with pytest.raises(ValueError, match="unknown strategy 'nope'; known: dptss, greedy"):
+        strategies.get("nope")
+    from muster.sim.engine import Simulation
+
+    sim = Simulation(MISSIONS["smoke"](), SimOptions(strategy="dptss", strategy_options=opts))
+    assert {c.strategy.options.initial_passes for c in sim.cores.values()} == {7}
+
+
+def test_an_option_file_is_read_and_pairs_override_it(tmp_path):
+    f = tmp_path / "opts.toml"
+    f.write_text("[dptss]\ninitial_passes = 50\nrepair_passes = 3\n[greedy]\n")
+    _, opts = strategies.resolve("dptss", ["repair_passes=2"], f)
+    assert (opts.initial_passes, opts.repair_passes) == (50, 2)
+    f.write_text("[dptss]\ninitial_passes = 'many'\n")
+    with pytest.raises(strategies.OptionError, match="expected int"):
+        strategies.resolve("dptss", [], f)
