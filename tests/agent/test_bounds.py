@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.core import EARLY_KEEP
+from agent.keeper import EARLY_KEEP
 from agent.events import PeerMessage, Tick
 from protocol.messages import Auction, Join, Role
 
@@ -13,11 +13,11 @@ def test_a_join_whose_award_never_comes_is_forgotten():
     m = dwell_mission(task("t1", "x", 2, 5) + task("t2", "x", 2, 5), fleet="a = 3")
     core, _ = started_core(m, "r1")
     core.handle(PeerMessage(1.0, "r2", Join(task="t2", auction_id="t2.r2.9", role=0)))
-    assert "t2.r2.9" in core._early
+    assert "t2.r2.9" in core.keeper.early
     core.handle(Tick(1.0 + EARLY_KEEP / 2))
-    assert "t2.r2.9" in core._early
+    assert "t2.r2.9" in core.keeper.early
     core.handle(Tick(2.0 + EARLY_KEEP))
-    assert core._early == {}
+    assert core.keeper.early == {}
 
 
 def test_an_auction_keeps_its_basis_on_itself_and_goes_with_it():

@@ -205,7 +205,7 @@ def test_a_leader_disbands_a_coalition_whose_member_never_gets_ready():
     assert {mb.robot for mb in award.members} == {"r1", "r2"}
     r1.handle(BodyUpdate(1.0, 6.0, 5.0, 500.0))  # r1 is there and ready; r2 never comes
     c = r1.b.live_coalition("m")
-    due = r1._ready_due(c, "r2")
+    due = r1.keeper.ready_due(c, "r2")
     assert due == c.since + QUIET.stall_after + TRAVEL_ALLOWANCE * 12.0
     early = r1.handle(Tick(due - 0.5))
     assert not [b for b in bodies(early, Leave)]

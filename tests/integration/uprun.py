@@ -95,7 +95,7 @@ def _agents_views(run_dir: Path, strategy: str) -> str:
         if core is None:
             continue
         b, classes = core.b, core.cls.refresh()
-        lines.append(f"{robot}: {batches} batches, sim {core.now:.2f}, free {core._free()}, "
+        lines.append(f"{robot}: {batches} batches, sim {core.now:.2f}, free {core.free()}, "
                      f"alive {','.join(sorted(b.alive))}, selects {core.strategy.select(core.now)}")
         for tid, ts in b.tasks.items():
             if ts.achieved:

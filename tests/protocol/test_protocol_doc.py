@@ -52,7 +52,10 @@ def test_task_states_per_role_are_what_each_role_sends() -> None:
 def test_timers_are_the_configured_ones() -> None:
     doc = {names(name)[0]: (float(value), unit) for name, value, unit, *_ in
            rows("### 15.8 Timers")}
+    from agent.strategies.dptss import DptssOptions
+
     core = {f.name: f.default for f in fields(CoreConfig)}
+    core.update({f.name: f.default for f in fields(DptssOptions)})  # (the dptss rows)
     runtime = {f.name: f.default for f in fields(RuntimeConfig)}
     for name, (value, unit) in doc.items():
         config = runtime if unit == "wall s" else core
