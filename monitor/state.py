@@ -24,6 +24,7 @@ from protocol.keys import WORLD_NODE
 from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Member, Snapshot,
                                Status, TaskBelief, TaskEvent, WorldState)
 from protocol.order import robot_sort_key
+from protocol.worldclock import WorldClock
 
 from .events import Event, EventLog
 from .feed import FeedItem, feed_item
@@ -40,7 +41,9 @@ TASK_STATE_DOC = {
     "achieved": "the world reported it achieved",
 }
 LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
-MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
+# wall s the sim clock runs on from the last world/state (sent at most every 0.1 wall s, so
+# about 20 missed ones at any speed: protocol.worldclock)
+MAX_EXTRAPOLATION = 2.0
 REJOIN_SETTLE = 5.0  # wall s after the world's return for the robots' tokens to follow
 LOSS_GRACE = 0.3  # wall s a robot loss waits, when nothing else arrives, for the world's to come
 BUCKET = 0.25  # wall s per message-rate bucket
@@ -84,13 +87,6 @@ class RobotInfo:
     killed: bool = False
 
 
-@dataclass
-class _WorldClock:
-    time: float
-    wall: float
-    speed: float
-
-
 class MissionState:
     """Everything the live view shows, kept up to date by the monitor's inputs.
 
@@ -125,7 +121,7 @@ class MissionState:
         self.sim_time = 0.0
         self.wall = 0.0
         self.wall0: float | None = None
-        self._world: _WorldClock | None = None
+        self._clock = WorldClock(max_wall_ahead=MAX_EXTRAPOLATION)  # from world/state
         self._buckets: deque[tuple[int, Counter[str]]] = deque()
         # Link cuts (docs/architecture.md §9): when our router link drops, every token vanishes
         # at once, the world's among them, in no particular order and over a few polls. A robot
@@ -149,7 +145,7 @@ class MissionState:
             return
         self._advance(wall)
         self._settle_losses(wall, linked=True)  # (a death before what the peers did about it)
-        if env.sender == WORLD_NODE or self._world is None:
+        if env.sender == WORLD_NODE or not self._clock.known:
             self.sim_time = max(self.sim_time, env.sim_time)
         self._count(env.type, wall)
         body = env.body
@@ -359,7 +355,7 @@ class MissionState:
     @property
     def speed(self) -> float | None:
         """The world's sim seconds per wall second, once a world/state was seen."""
-        return self._world.speed if self._world is not None else None
+        return self._clock.speed if self._clock.known else None
 
     @property
     def achieved(self) -> int:
@@ -431,10 +427,8 @@ class MissionState:
         if self.wall0 is None:
             self.wall0 = wall
         self.wall = max(self.wall, wall)
-        w = self._world
-        if w is not None:
-            ahead = min(max(self.wall - w.wall, 0.0), MAX_EXTRAPOLATION) * w.speed
-            self.sim_time = max(self.sim_time, w.time + ahead)
+        if self._clock.known:
+            self.sim_time = max(self.sim_time, self._clock.now(self.wall))
         lo = int((self.wall - self.rate_window) / BUCKET)
         while self._buckets and self._buckets[0][0] <= lo:
             self._buckets.popleft()
@@ -450,14 +444,14 @@ class MissionState:
         if robot is None:
             return
         self.statuses[st.robot] = st
-        if self._world is None:
+        if not self._clock.known:
             robot.x, robot.y, robot.theta, robot.battery = st.x, st.y, st.theta, st.battery
         robot.state, robot.task, robot.role, robot.strategy = st.state, st.task, st.role, \
             st.strategy
         robot.last_heard = wall
 
     def _world_state(self, ws: WorldState, wall: float) -> None:
-        self._world = _WorldClock(ws.time, wall, ws.speed)
+        self._clock.observe(ws.time, ws.speed, wall)
         self.sim_time = max(self.sim_time, ws.time)
         for rs in ws.robots:
             robot = self.robots.get(rs.id)

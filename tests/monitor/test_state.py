@@ -171,6 +171,16 @@ def test_robots_follow_status_and_world_state():
     assert s.sim_time == 2.0 + 2.0 * 10.0
 
 
+def test_a_late_world_state_does_not_hold_the_sim_clock_back():
+    """A world/state overtaken by a newer one is not the clock's base (as for the agents'
+    clock, protocol.worldclock): from it, the sim time stood still until it caught up."""
+    s, w = fresh()
+    s.on_message(w.env("world", WorldState(time=10.0, speed=1.0), 10.0), W0 + 1.0)
+    s.on_message(w.env("world", WorldState(time=9.0, speed=1.0), 9.0), W0 + 1.5)
+    s.tick(W0 + 2.5)
+    assert s.sim_time == 11.5
+
+
 def test_message_rates_over_a_sliding_window():
     s, w = fresh()
     for i in range(50):  # 10 per second for 5 s
