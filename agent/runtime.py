@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
 from protocol.keys import WORLD_NODE
+from protocol.linkcut import LinkCutHolder
 from protocol.messages import (BodyState, Command, Envelope, ObjectState, ObjectsMoved, Snapshot,
                                TaskEvent)
 
@@ -74,9 +75,9 @@ class RuntimeConfig:
     # When our own link to the router breaks, every token vanishes at once, the world's among
     # them, and that is no reason to free everybody's tasks: losses that come with the world's
     # (in one loop turn) or while it is gone are held until it returns, however long that
-    # takes: counting them after a bound freed the tasks of a team that was working them
-    # (50 robots: a 12 s cut, and a second coalition pushed a box another was pushing), while
-    # nothing can be executed without the world anyway.
+    # takes (protocol.linkcut): counting them after a bound freed the tasks of a team that was
+    # working them (50 robots: a 12 s cut, and a second coalition pushed a box another was
+    # pushing), while nothing can be executed without the world anyway.
     # wall s after the world's return for the peers' tokens to follow (they come back one by
     # one: at 50 robots some took over 1 s, were counted lost and their tasks taken, and in a
     # loaded test suite a router restart once took one more than 3 s)
@@ -134,10 +135,10 @@ class AgentRuntime:
         self._snapshot_version = -1
         self._snapshot_wall = 0.0
         self._reconciled = 0.0
-        self._lost_at: dict[str, float] = {}  # robot -> wall time its token vanished (held)
-        self._answered: set[str] = set()  # peers that answered the snapshot query after a cut
-        self._cut_since: float | None = None  # wall time the world's token vanished
-        self._back_at = -math.inf  # wall time the world's token came back after a cut
+        # No grace: a peer's loss reaches the core at once, in arrival order; those of the
+        # turn in which the world's token vanished are given back to the holder.
+        self.cuts = LinkCutHolder(rejoin_settle=self.cfg.rejoin_settle,
+                                  answered_settle=self.cfg.answered_settle)
         self._cut_this_turn = False
 
     # ------------------------------------------------------------------ start-up
@@ -290,11 +291,10 @@ class AgentRuntime:
             kind = PeerJoined if alive else PeerLost
             self._deliver(lambda now: kind(now, node), liveliness=True)
         elif not alive:
-            if self._cut_since is not None:
-                self._lost_at.setdefault(node, self.wall())
-            else:  # in arrival order: what peers did about the death comes after it
+            if not self.cuts.lost(node, self.wall()):
+                # in arrival order: what peers did about the death comes after it
                 self._deliver(lambda now: PeerLost(now, node), liveliness=True)
-        elif self._lost_at.pop(node, None) is None:  # (a held loss and its return cancel out)
+        elif not self.cuts.returned(node):  # (a held loss and its return cancel out)
             was_lost = node not in self.core.b.alive
             self._deliver(lambda now: PeerJoined(now, node), liveliness=True)
             if was_lost:
@@ -302,39 +302,29 @@ class AgentRuntime:
 
     def _world_liveliness(self, alive: bool) -> None:
         if not alive:
-            self._cut_since = self.wall()
+            self.cuts.world_lost(self.wall())
             self._cut_this_turn = True
             log.warning("%s: the world's token vanished: holding peers' losses until it is "
                         "back (our own link, most likely)", self.me)
-        elif self._cut_since is not None:
-            self._cut_since = None
-            self._back_at = self.wall()
+        elif self.cuts.world_back(self.wall()):
             self._resync()
 
     def _release_losses(self) -> None:
         """Hand the core the held losses once the world is back and the others' tokens had a
         moment to follow."""
-        if not self._lost_at or self._cut_since is not None:
+        if not self.cuts.settling:
             return
-        wall = self.wall()
-        if wall - self._back_at < self.cfg.rejoin_settle:
-            return  # the peers' tokens come back one by one after the world's
-        late = wall - self._back_at >= self.cfg.answered_settle
-        for node in sorted(self._lost_at):
-            if node in self._answered and not late:
-                continue
-            del self._lost_at[node]
+        for node, _ in self.cuts.settle(self.wall()):
             self._deliver(lambda now, node=node: PeerLost(now, node), liveliness=True)
 
     def _hold_losses_of_this_turn(self) -> None:
         """The world's token vanished in this turn: the robots' losses that came with it are
         most likely our own link's, so they wait for the world too."""
         self._cut_this_turn = False
-        wall = self.wall()
         kept: list[Event] = []
         for ev in self._batch:
             if isinstance(ev, PeerLost):
-                self._lost_at.setdefault(ev.node, wall)
+                self.cuts.hold(ev.node)
             else:
                 kept.append(ev)
         self._batch = kept
@@ -361,9 +351,9 @@ class AgentRuntime:
         # A peer that answered is alive, whether or not its token is back yet (at 50 robots
         # tokens took seconds to follow the world's, and the ones counted lost had their
         # tasks taken by others while they still worked them): its token gets longer.
-        self._answered = {snap.node for snap in snaps}
+        self.cuts.answered(snap.node for snap in snaps)
         log.warning("%s: link back; %d snapshot(s) merged; peers not back yet: %s", self.me,
-                    len(snaps), ", ".join(sorted(self._lost_at)) or "none")
+                    len(snaps), ", ".join(self.cuts.holding) or "none")
         self._deliver(lambda now: Resync(now, snaps))
 
     # ------------------------------------------------------------------ core I/O

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from missions.model import Mission
 from protocol.dedup import SeenFilter
 from protocol.keys import WORLD_NODE
+from protocol.linkcut import LinkCutHolder
 from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Member, Snapshot,
                                Status, TaskBelief, TaskEvent, WorldState)
 from protocol.order import robot_sort_key
@@ -123,17 +124,12 @@ class MissionState:
         self.wall0: float | None = None
         self._clock = WorldClock(max_wall_ahead=MAX_EXTRAPOLATION)  # from world/state
         self._buckets: deque[tuple[int, Counter[str]]] = deque()
-        # Link cuts (docs/architecture.md §9): when our router link drops, every token vanishes
-        # at once, the world's among them, in no particular order and over a few polls. A robot
-        # loss waits (`_pending`) for the next message (the link works: the loss is real) or
-        # LOSS_GRACE; if the world's token goes meanwhile, the losses are held (`_held`) until
-        # the world is back and the robots' tokens follow (no death), however long the world
-        # stays away (counting them after a bound logged a 12 s cut as the team's deaths).
-        self._pending: list[tuple[str, dict[str, object]]] = []
-        self._pending_since = 0.0  # wall time of the oldest pending loss
-        self._held: dict[str, dict[str, object]] = {}
-        self._cut_since: float | None = None  # wall time the world's token vanished
-        self._back_at = -1e18  # wall time the world's token came back after a cut
+        # Link cuts (protocol.linkcut): a robot loss waits LOSS_GRACE or the next message (the
+        # link works: the loss is real) for the world's; held with it, it waits for the world's
+        # return however long (counting them after a bound logged a 12 s cut as the team's
+        # deaths). A robot the run killed is dead whatever the link does.
+        self.cuts = LinkCutHolder(rejoin_settle=REJOIN_SETTLE, grace=LOSS_GRACE,
+                                  certain=lambda node: self.robots[node].killed)
         self.resync_due = False  # back from a cut: the owner should `rebuild` from snapshots
 
     # ================================================================== inputs
@@ -191,7 +187,7 @@ class MissionState:
     def on_liveliness(self, node: str, alive: bool, wall: float, **extra: object) -> None:
         """A liveliness token appeared (alive) or vanished. A robot's loss is committed at the
         next message or after LOSS_GRACE, unless the world's token vanishes meanwhile: then it
-        waits for the world (see `_held`)."""
+        waits for the world (`cuts`)."""
         self._advance(wall)
         robot = self.robots.get(node)
         if robot is None:
@@ -202,18 +198,10 @@ class MissionState:
         if not alive:
             # (a robot this run killed is dead whatever the link did: held through a cut of
             # our own link at the same moment, two kills were never logged in a short run)
-            if self._cut_since is not None and not robot.killed:
-                self._held.setdefault(node, extra)
-            else:
-                if not self._pending:
-                    self._pending_since = wall
-                self._pending.append((node, extra))
+            self.cuts.lost(node, wall, extra)
             return
-        if self._held.pop(node, None) is not None:
-            return  # back from a cut: it never died
-        if any(n == node for n, _ in self._pending):
-            self._pending = [(n, e) for n, e in self._pending if n != node]
-            return  # a flap within one burst
+        if self.cuts.returned(node):
+            return  # back from a cut, or a flap within one burst: it never died
         robot.killed = False  # (revived)
         self._set_alive(node, True, extra)
 
@@ -221,14 +209,8 @@ class MissionState:
         was = WORLD_NODE in self.nodes
         self._note("node", f"world {'up' if alive else 'gone'}", None if alive else "death")
         if not alive and was:
-            self._cut_since = wall
-            for node, extra in self._pending:
-                if not self.robots[node].killed:
-                    self._held.setdefault(node, extra)
-            self._pending = [(n, e) for n, e in self._pending if self.robots[n].killed]
-        elif alive and self._cut_since is not None:
-            self._cut_since = None
-            self._back_at = wall
+            self.cuts.world_lost(wall)
+        elif alive and self.cuts.world_back(wall):
             self.resync_due = True  # what was published meanwhile never reached us
 
     def _set_alive(self, node: str, alive: bool, extra: dict[str, object]) -> None:
@@ -238,16 +220,8 @@ class MissionState:
     def _settle_losses(self, wall: float, linked: bool = False) -> None:
         """Commit the pending losses once a message shows our link works (`linked`) or their
         grace is over, and the held ones once the cut is over."""
-        if self._pending and (linked or wall - self._pending_since >= LOSS_GRACE - 1e-9):
-            for node, extra in self._pending:
-                self._set_alive(node, False, extra)
-            self._pending = []
-        if not self._held:
-            return
-        if self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE - 1e-9:
-            held, self._held = self._held, {}
-            for node in sorted(held):
-                self._set_alive(node, False, held[node])
+        for node, extra in self.cuts.settle(wall, linked=linked):
+            self._set_alive(node, False, extra)
 
     def killed(self, robot: str, wall: float) -> None:
         """A fault injected by whoever runs the mission (launcher, `muster kill`)."""
@@ -298,7 +272,7 @@ class MissionState:
         gone died while nobody listened. Not while the world is missing from the answer (or
         gone): that is our own link, most likely, and liveliness will tell."""
         self._advance(wall)
-        if self._cut_since is not None or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
+        if self.cuts.cut or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
             return
         for robot in sorted(self.observer.alive - nodes):
             self.on_liveliness(robot, False, wall, recovered=True)
