@@ -37,7 +37,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from protocol.bus import Bus, Subscription
-from protocol.keys import WORLD_NODE
+from protocol.keys import ROBOT_FAMILIES, WORLD_NODE
 from protocol.linkcut import LinkCutHolder
 from protocol.messages import (BodyState, Command, Envelope, ObjectState, ObjectsMoved, Snapshot,
                                TaskEvent)
@@ -50,11 +50,6 @@ from .events import (Action, Event, Listen, PeerJoined, PeerLost, PeerMessage, P
 from .journal import JournalWriter
 
 log = logging.getLogger("muster.agent")
-
-# Every robot hears these families; bids (only for their auctioneer) and joins (only for the
-# possible members) are heard per task when the core asks with `Listen`.
-FAMILIES = ("status", "intent", "auction", "award", "leave", "task")
-
 
 class NoWorld(Exception):
     """No world time arrived in time: the world is not running for this mission (or elsewhere)."""
@@ -150,7 +145,7 @@ class AgentRuntime:
         self._subs.append(self.bus.subscribe(keys.world_body(self.me), self._on_body,
                                              latest_only=True))
         self._subs.append(self.bus.subscribe(keys.world_objects(), self._on_objects))
-        for family in FAMILIES:
+        for family in ROBOT_FAMILIES:
             self._subs.append(self.bus.subscribe(keys.family_all(family), self._on_message))
         self._subs.append(self.bus.watch_liveliness(self._on_liveliness))
         self.bus.declare_token()

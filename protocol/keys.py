@@ -19,6 +19,10 @@ ROOT = "muster"
 VERSION_CHUNK = f"v{PROTOCOL_MAJOR}"
 WORLD_NODE = "world"  # the world process's node id; it signs task/ and world/ keys
 MONITOR_NODE = "monitor"  # the monitor process's node id (it serves snapshot/monitor and mission)
+# The families every robot subscribes to whole (the agent runtime and `muster sim` alike): bids
+# (only for their auctioneer) and joins (only for the possible members) are heard per task,
+# when the decision core asks with `Listen`.
+ROBOT_FAMILIES = ("status", "intent", "auction", "award", "leave", "task")
 
 _ID_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}$")
 

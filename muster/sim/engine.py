@@ -24,7 +24,7 @@ from missions.model import Mission
 from monitor.events import EventLog
 from monitor.observer import Observer
 from monitor.summary import summarize
-from protocol.keys import WORLD_NODE
+from protocol.keys import ROBOT_FAMILIES, WORLD_NODE
 from protocol.dedup import SeenFilter
 from protocol.memory_bus import MemoryNetwork
 from protocol.messages import Command, Envelope, TaskEvent
@@ -137,13 +137,12 @@ class Simulation:
         self.obs_bus.subscribe(self.obs_bus.keys.all(), self._on_observed)
         self.obs_bus.watch_liveliness(
             lambda node, alive: self.observer.on_liveliness(self.net.now, node, alive))
-        families = ("status", "intent", "auction", "award", "leave", "task")
         for r in robot_ids:
             core = DecisionCore(m, r, self.o.strategy, self.o.config)
             self.cores[r] = core
             bus = net.bus(r, m.id)
             self.buses[r] = bus
-            for fam in families:
+            for fam in ROBOT_FAMILIES:
                 bus.subscribe(bus.keys.family_all(fam), self._peer_handler(r))
             bus.watch_liveliness(self._liveliness_handler(r))
             bus.declare_token()

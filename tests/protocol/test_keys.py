@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 
 from protocol import messages as m
-from protocol.keys import WORLD_NODE, KeyError_, KeySpace, check_id, parse_key, valid_id
+from protocol.keys import (ROBOT_FAMILIES, WORLD_NODE, KeyError_, KeySpace, check_id, parse_key,
+                           valid_id)
 from tests.protocol.wire_strategies import EXAMPLES, ids
 
 KS = KeySpace("warehouse")
@@ -130,3 +131,10 @@ def test_for_body_puts_every_body_on_its_family_and_its_sender_is_the_publisher(
         assert parsed.family == family[type_], type_
         if parsed.family != "mission":  # the mission queryable has no publisher id
             assert parsed.publisher == who, type_
+
+
+def test_robots_hear_their_families_whole_and_bids_and_joins_per_task():
+    """One list for the agent runtime and `muster sim` (a robot subscribed to every bid would
+    hear every robot's answer to every auction)."""
+    assert ROBOT_FAMILIES == ("status", "intent", "auction", "award", "leave", "task")
+    assert [KS.family_all(f) for f in ROBOT_FAMILIES] == [f"{P}/{f}/**" for f in ROBOT_FAMILIES]
