@@ -22,14 +22,16 @@ from missions.model import Mission
 from protocol.dedup import SeenFilter
 from protocol.keys import WORLD_NODE
 from protocol.linkcut import LinkCutHolder
-from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Member, Snapshot,
-                               Status, TaskBelief, TaskEvent, WorldState)
+from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Snapshot, Status,
+                               TaskBelief, TaskEvent, WorldState)
 from protocol.order import robot_sort_key
 from protocol.worldclock import WorldClock
 
 from .events import Event, EventLog
+from .export import as_json, as_snapshot
 from .feed import FeedItem, feed_item
 from .observer import Coalition, Observer
+from .rates import MessageRates
 
 # Display states of a task, in the order the view lists them.
 TASK_STATES = ("executing", "forming", "auctioned", "active", "waiting", "achieved")
@@ -47,7 +49,6 @@ LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # sna
 MAX_EXTRAPOLATION = 2.0
 REJOIN_SETTLE = 5.0  # wall s after the world's return for the robots' tokens to follow
 LOSS_GRACE = 0.3  # wall s a robot loss waits, when nothing else arrives, for the world's to come
-BUCKET = 0.25  # wall s per message-rate bucket
 
 
 @dataclass
@@ -123,7 +124,7 @@ class MissionState:
         self.wall = 0.0
         self.wall0: float | None = None
         self._clock = WorldClock(max_wall_ahead=MAX_EXTRAPOLATION)  # from world/state
-        self._buckets: deque[tuple[int, Counter[str]]] = deque()
+        self._rates = MessageRates(rate_window)
         # Link cuts (protocol.linkcut): a robot loss waits LOSS_GRACE or the next message (the
         # link works: the loss is real) for the world's; held with it, it waits for the world's
         # return however long (counting them after a bound logged a 12 s cut as the team's
@@ -143,7 +144,7 @@ class MissionState:
         self._settle_losses(wall, linked=True)  # (a death before what the peers did about it)
         if env.sender == WORLD_NODE or not self._clock.known:
             self.sim_time = max(self.sim_time, env.sim_time)
-        self._count(env.type, wall)
+        self._rates.count(env.type, wall)
         body = env.body
         match body:
             case Status():
@@ -341,60 +342,15 @@ class MissionState:
 
     def rates(self) -> dict[str, float]:
         """Messages per wall second by type, over the last `rate_window` seconds."""
-        if self.wall0 is None:
-            return {}
-        span = max(1.0, min(self.rate_window, self.wall - self.wall0))
-        lo = int((self.wall - self.rate_window) / BUCKET)
-        total: Counter[str] = Counter()
-        for slot, counts in self._buckets:
-            if slot > lo:
-                total.update(counts)
-        return {k: v / span for k, v in sorted(total.items())}
+        return {} if self.wall0 is None else self._rates.per_second(self.wall, self.wall0)
 
     def to_snapshot(self, node: str = "monitor") -> Snapshot:
         """This picture as a `Snapshot` (what `snapshot/monitor` answers)."""
-        tasks = []
-        for tid, ti in self.tasks.items():
-            live = self.coalitions_of(tid)
-            c = live[-1] if live else None
-            members = tuple(Member(robot=r, role=max(0, c.roles.get(r, 0)), cost=0.0)
-                            for r in sorted(c.members)) if c else ()
-            tasks.append(TaskBelief(task=tid, state=self.task_state(tid),
-                                    auction_id=c.auction_id if c else "", coalition=members,
-                                    start=ti.start if ti.start is not None else -1.0,
-                                    end=ti.end if ti.end is not None else -1.0))
-        alive = sorted({r for r, ri in self.robots.items() if ri.alive} | self.nodes)
-        return Snapshot(node=node, role="monitor", time=self.sim_time, tasks=tuple(tasks),
-                        alive=tuple(alive), status=tuple(self.statuses[r]
-                                                        for r in sorted(self.statuses)))
+        return as_snapshot(self, node)
 
     def to_json(self) -> dict:
         """The picture as plain data (`muster status --json`)."""
-        return {
-            "mission": self.mission.id,
-            "sim_time": round(self.sim_time, 3),
-            "achieved": self.achieved,
-            "total": len(self.tasks),
-            "tasks": [{"id": tid, "state": self.task_state(tid), "type": ti.type,
-                       "coalition": sorted(self.coalitions_of(tid)[-1].members)
-                       if self.coalitions_of(tid) else [],
-                       "waits_on": list(self.waits_on(tid)), "progress": round(ti.progress, 3),
-                       "start": ti.start, "end": ti.end} for tid, ti in self.tasks.items()],
-            "robots": [{"id": r.id, "type": r.type, "alive": r.alive, "x": round(r.x, 3),
-                        "y": round(r.y, 3), "battery": round(r.battery, 2), "state": r.state,
-                        "task": r.task, "role": r.role, "capabilities": list(r.capabilities)}
-                       for r in self.robots.values()],
-            "coalitions": [{"task": c.task, "auction_id": c.auction_id, "leader": c.leader,
-                            "members": sorted(c.members), "ready": sorted(c.ready),
-                            "state": "working" if c.executing else "forming"}
-                           for c in self.coalitions],
-            "messages": dict(sorted(self.messages.items())),
-            "rates": {k: round(v, 3) for k, v in self.rates().items()},
-            "rejected": dict(sorted(self.rejected.items())),
-            "reallocations": self.observer.reallocations,
-            "feed": [{"t": f.t, "kind": f.kind, "text": f.text, "flag": f.flag}
-                     for f in self.feed],
-        }
+        return as_json(self)
 
     # ================================================================== internals
     def _advance(self, wall: float) -> None:
@@ -403,15 +359,7 @@ class MissionState:
         self.wall = max(self.wall, wall)
         if self._clock.known:
             self.sim_time = max(self.sim_time, self._clock.now(self.wall))
-        lo = int((self.wall - self.rate_window) / BUCKET)
-        while self._buckets and self._buckets[0][0] <= lo:
-            self._buckets.popleft()
-
-    def _count(self, type_name: str, wall: float) -> None:
-        slot = int(wall / BUCKET)
-        if not self._buckets or self._buckets[-1][0] < slot:
-            self._buckets.append((slot, Counter()))
-        self._buckets[-1][1][type_name] += 1
+        self._rates.forget(self.wall)
 
     def _status(self, st: Status, wall: float) -> None:
         robot = self.robots.get(st.robot)
