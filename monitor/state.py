@@ -21,13 +21,17 @@ from dataclasses import dataclass, field
 from missions.model import Mission
 from protocol.dedup import SeenFilter
 from protocol.keys import WORLD_NODE
-from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Member, Snapshot,
-                               Status, TaskBelief, TaskEvent, WorldState)
+from protocol.linkcut import LinkCutHolder
+from protocol.messages import (Auction, Award, Envelope, Fault, Intent, Snapshot, Status,
+                               TaskBelief, TaskEvent, WorldState)
 from protocol.order import robot_sort_key
+from protocol.worldclock import WorldClock
 
 from .events import Event, EventLog
+from .export import as_json, as_snapshot
 from .feed import FeedItem, feed_item
 from .observer import Coalition, Observer
+from .rates import MessageRates
 
 # Display states of a task, in the order the view lists them.
 TASK_STATES = ("executing", "forming", "auctioned", "active", "waiting", "achieved")
@@ -40,10 +44,11 @@ TASK_STATE_DOC = {
     "achieved": "the world reported it achieved",
 }
 LIVE_BELIEFS = ("awarded", "assembling", "executing", "short", "forming")  # snapshot states
-MAX_EXTRAPOLATION = 2.0  # wall s the sim clock runs on from the last world/state
+# wall s the sim clock runs on from the last world/state (sent at most every 0.1 wall s, so
+# about 20 missed ones at any speed: protocol.worldclock)
+MAX_EXTRAPOLATION = 2.0
 REJOIN_SETTLE = 5.0  # wall s after the world's return for the robots' tokens to follow
 LOSS_GRACE = 0.3  # wall s a robot loss waits, when nothing else arrives, for the world's to come
-BUCKET = 0.25  # wall s per message-rate bucket
 
 
 @dataclass
@@ -84,13 +89,6 @@ class RobotInfo:
     killed: bool = False
 
 
-@dataclass
-class _WorldClock:
-    time: float
-    wall: float
-    speed: float
-
-
 class MissionState:
     """Everything the live view shows, kept up to date by the monitor's inputs.
 
@@ -125,19 +123,14 @@ class MissionState:
         self.sim_time = 0.0
         self.wall = 0.0
         self.wall0: float | None = None
-        self._world: _WorldClock | None = None
-        self._buckets: deque[tuple[int, Counter[str]]] = deque()
-        # Link cuts (docs/architecture.md §9): when our router link drops, every token vanishes
-        # at once, the world's among them, in no particular order and over a few polls. A robot
-        # loss waits (`_pending`) for the next message (the link works: the loss is real) or
-        # LOSS_GRACE; if the world's token goes meanwhile, the losses are held (`_held`) until
-        # the world is back and the robots' tokens follow (no death), however long the world
-        # stays away (counting them after a bound logged a 12 s cut as the team's deaths).
-        self._pending: list[tuple[str, dict[str, object]]] = []
-        self._pending_since = 0.0  # wall time of the oldest pending loss
-        self._held: dict[str, dict[str, object]] = {}
-        self._cut_since: float | None = None  # wall time the world's token vanished
-        self._back_at = -1e18  # wall time the world's token came back after a cut
+        self._clock = WorldClock(max_wall_ahead=MAX_EXTRAPOLATION)  # from world/state
+        self._rates = MessageRates(rate_window)
+        # Link cuts (protocol.linkcut): a robot loss waits LOSS_GRACE or the next message (the
+        # link works: the loss is real) for the world's; held with it, it waits for the world's
+        # return however long (counting them after a bound logged a 12 s cut as the team's
+        # deaths). A robot the run killed is dead whatever the link does.
+        self.cuts = LinkCutHolder(rejoin_settle=REJOIN_SETTLE, grace=LOSS_GRACE,
+                                  certain=lambda node: self.robots[node].killed)
         self.resync_due = False  # back from a cut: the owner should `rebuild` from snapshots
 
     # ================================================================== inputs
@@ -149,9 +142,9 @@ class MissionState:
             return
         self._advance(wall)
         self._settle_losses(wall, linked=True)  # (a death before what the peers did about it)
-        if env.sender == WORLD_NODE or self._world is None:
+        if env.sender == WORLD_NODE or not self._clock.known:
             self.sim_time = max(self.sim_time, env.sim_time)
-        self._count(env.type, wall)
+        self._rates.count(env.type, wall)
         body = env.body
         match body:
             case Status():
@@ -195,7 +188,7 @@ class MissionState:
     def on_liveliness(self, node: str, alive: bool, wall: float, **extra: object) -> None:
         """A liveliness token appeared (alive) or vanished. A robot's loss is committed at the
         next message or after LOSS_GRACE, unless the world's token vanishes meanwhile: then it
-        waits for the world (see `_held`)."""
+        waits for the world (`cuts`)."""
         self._advance(wall)
         robot = self.robots.get(node)
         if robot is None:
@@ -206,18 +199,10 @@ class MissionState:
         if not alive:
             # (a robot this run killed is dead whatever the link did: held through a cut of
             # our own link at the same moment, two kills were never logged in a short run)
-            if self._cut_since is not None and not robot.killed:
-                self._held.setdefault(node, extra)
-            else:
-                if not self._pending:
-                    self._pending_since = wall
-                self._pending.append((node, extra))
+            self.cuts.lost(node, wall, extra)
             return
-        if self._held.pop(node, None) is not None:
-            return  # back from a cut: it never died
-        if any(n == node for n, _ in self._pending):
-            self._pending = [(n, e) for n, e in self._pending if n != node]
-            return  # a flap within one burst
+        if self.cuts.returned(node):
+            return  # back from a cut, or a flap within one burst: it never died
         robot.killed = False  # (revived)
         self._set_alive(node, True, extra)
 
@@ -225,14 +210,8 @@ class MissionState:
         was = WORLD_NODE in self.nodes
         self._note("node", f"world {'up' if alive else 'gone'}", None if alive else "death")
         if not alive and was:
-            self._cut_since = wall
-            for node, extra in self._pending:
-                if not self.robots[node].killed:
-                    self._held.setdefault(node, extra)
-            self._pending = [(n, e) for n, e in self._pending if self.robots[n].killed]
-        elif alive and self._cut_since is not None:
-            self._cut_since = None
-            self._back_at = wall
+            self.cuts.world_lost(wall)
+        elif alive and self.cuts.world_back(wall):
             self.resync_due = True  # what was published meanwhile never reached us
 
     def _set_alive(self, node: str, alive: bool, extra: dict[str, object]) -> None:
@@ -242,16 +221,8 @@ class MissionState:
     def _settle_losses(self, wall: float, linked: bool = False) -> None:
         """Commit the pending losses once a message shows our link works (`linked`) or their
         grace is over, and the held ones once the cut is over."""
-        if self._pending and (linked or wall - self._pending_since >= LOSS_GRACE - 1e-9):
-            for node, extra in self._pending:
-                self._set_alive(node, False, extra)
-            self._pending = []
-        if not self._held:
-            return
-        if self._cut_since is None and wall - self._back_at >= REJOIN_SETTLE - 1e-9:
-            held, self._held = self._held, {}
-            for node in sorted(held):
-                self._set_alive(node, False, held[node])
+        for node, extra in self.cuts.settle(wall, linked=linked):
+            self._set_alive(node, False, extra)
 
     def killed(self, robot: str, wall: float) -> None:
         """A fault injected by whoever runs the mission (launcher, `muster kill`)."""
@@ -302,7 +273,7 @@ class MissionState:
         gone died while nobody listened. Not while the world is missing from the answer (or
         gone): that is our own link, most likely, and liveliness will tell."""
         self._advance(wall)
-        if self._cut_since is not None or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
+        if self.cuts.cut or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
             return
         for robot in sorted(self.observer.alive - nodes):
             self.on_liveliness(robot, False, wall, recovered=True)
@@ -359,7 +330,7 @@ class MissionState:
     @property
     def speed(self) -> float | None:
         """The world's sim seconds per wall second, once a world/state was seen."""
-        return self._world.speed if self._world is not None else None
+        return self._clock.speed if self._clock.known else None
 
     @property
     def achieved(self) -> int:
@@ -371,93 +342,38 @@ class MissionState:
 
     def rates(self) -> dict[str, float]:
         """Messages per wall second by type, over the last `rate_window` seconds."""
-        if self.wall0 is None:
-            return {}
-        span = max(1.0, min(self.rate_window, self.wall - self.wall0))
-        lo = int((self.wall - self.rate_window) / BUCKET)
-        total: Counter[str] = Counter()
-        for slot, counts in self._buckets:
-            if slot > lo:
-                total.update(counts)
-        return {k: v / span for k, v in sorted(total.items())}
+        return {} if self.wall0 is None else self._rates.per_second(self.wall, self.wall0)
 
     def to_snapshot(self, node: str = "monitor") -> Snapshot:
         """This picture as a `Snapshot` (what `snapshot/monitor` answers)."""
-        tasks = []
-        for tid, ti in self.tasks.items():
-            live = self.coalitions_of(tid)
-            c = live[-1] if live else None
-            members = tuple(Member(robot=r, role=max(0, c.roles.get(r, 0)), cost=0.0)
-                            for r in sorted(c.members)) if c else ()
-            tasks.append(TaskBelief(task=tid, state=self.task_state(tid),
-                                    auction_id=c.auction_id if c else "", coalition=members,
-                                    start=ti.start if ti.start is not None else -1.0,
-                                    end=ti.end if ti.end is not None else -1.0))
-        alive = sorted({r for r, ri in self.robots.items() if ri.alive} | self.nodes)
-        return Snapshot(node=node, role="monitor", time=self.sim_time, tasks=tuple(tasks),
-                        alive=tuple(alive), status=tuple(self.statuses[r]
-                                                        for r in sorted(self.statuses)))
+        return as_snapshot(self, node)
 
     def to_json(self) -> dict:
         """The picture as plain data (`muster status --json`)."""
-        return {
-            "mission": self.mission.id,
-            "sim_time": round(self.sim_time, 3),
-            "achieved": self.achieved,
-            "total": len(self.tasks),
-            "tasks": [{"id": tid, "state": self.task_state(tid), "type": ti.type,
-                       "coalition": sorted(self.coalitions_of(tid)[-1].members)
-                       if self.coalitions_of(tid) else [],
-                       "waits_on": list(self.waits_on(tid)), "progress": round(ti.progress, 3),
-                       "start": ti.start, "end": ti.end} for tid, ti in self.tasks.items()],
-            "robots": [{"id": r.id, "type": r.type, "alive": r.alive, "x": round(r.x, 3),
-                        "y": round(r.y, 3), "battery": round(r.battery, 2), "state": r.state,
-                        "task": r.task, "role": r.role, "capabilities": list(r.capabilities)}
-                       for r in self.robots.values()],
-            "coalitions": [{"task": c.task, "auction_id": c.auction_id, "leader": c.leader,
-                            "members": sorted(c.members), "ready": sorted(c.ready),
-                            "state": "working" if c.executing else "forming"}
-                           for c in self.coalitions],
-            "messages": dict(sorted(self.messages.items())),
-            "rates": {k: round(v, 3) for k, v in self.rates().items()},
-            "rejected": dict(sorted(self.rejected.items())),
-            "reallocations": self.observer.reallocations,
-            "feed": [{"t": f.t, "kind": f.kind, "text": f.text, "flag": f.flag}
-                     for f in self.feed],
-        }
+        return as_json(self)
 
     # ================================================================== internals
     def _advance(self, wall: float) -> None:
         if self.wall0 is None:
             self.wall0 = wall
         self.wall = max(self.wall, wall)
-        w = self._world
-        if w is not None:
-            ahead = min(max(self.wall - w.wall, 0.0), MAX_EXTRAPOLATION) * w.speed
-            self.sim_time = max(self.sim_time, w.time + ahead)
-        lo = int((self.wall - self.rate_window) / BUCKET)
-        while self._buckets and self._buckets[0][0] <= lo:
-            self._buckets.popleft()
-
-    def _count(self, type_name: str, wall: float) -> None:
-        slot = int(wall / BUCKET)
-        if not self._buckets or self._buckets[-1][0] < slot:
-            self._buckets.append((slot, Counter()))
-        self._buckets[-1][1][type_name] += 1
+        if self._clock.known:
+            self.sim_time = max(self.sim_time, self._clock.now(self.wall))
+        self._rates.forget(self.wall)
 
     def _status(self, st: Status, wall: float) -> None:
         robot = self.robots.get(st.robot)
         if robot is None:
             return
         self.statuses[st.robot] = st
-        if self._world is None:
+        if not self._clock.known:
             robot.x, robot.y, robot.theta, robot.battery = st.x, st.y, st.theta, st.battery
         robot.state, robot.task, robot.role, robot.strategy = st.state, st.task, st.role, \
             st.strategy
         robot.last_heard = wall
 
     def _world_state(self, ws: WorldState, wall: float) -> None:
-        self._world = _WorldClock(ws.time, wall, ws.speed)
+        self._clock.observe(ws.time, ws.speed, wall)
         self.sim_time = max(self.sim_time, ws.time)
         for rs in ws.robots:
             robot = self.robots.get(rs.id)
