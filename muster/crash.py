@@ -2,7 +2,7 @@
 
 A SIGKILLed agent can no longer command its body, but the world would go on executing its last
 command (a dead pusher would keep pushing, a dead carrier keep its item). `muster sim` kills the
-body too (muster/sim/world.py `kill`); the launcher, `muster kill` and `muster revive` do the
+body too (muster/sim/kinematic.py `kill`); the launcher, `muster kill` and `muster revive` do the
 same to the real world with fault messages (docs/world.md, Faults): `stop_body` on the kill and,
 when it held an item, `displace` of the item to where the robot stands (it falls out of the
 gripper there); `resume_body` when the robot is revived (its new agent then commands it).

@@ -1,8 +1,8 @@
 """`muster sim`: a deterministic discrete-event simulation of a whole team in one process.
 
 N decision cores talk through the in-memory bus (seeded latency, loss, duplication, reordering);
-a kinematic world (muster.sim.world) plays the world; a silent observer writes the same event log
-a real run's monitor writes. Time jumps from event to event; one seed gives one run.
+a kinematic world (muster.sim.kinematic) plays the world; a silent observer writes the same event
+log a real run's monitor writes. Time jumps from event to event; one seed gives one run.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from protocol.dedup import SeenFilter
 from protocol.memory_bus import MemoryNetwork
 from protocol.messages import Command, Envelope, TaskEvent
 
-from .world import SimWorld
+from .kinematic import KinematicWorld
 
 OBSERVER_NODE = "observer"
 MAX_TURNS_PER_INSTANT = 10_000  # a bug detector: real exchanges settle in a few turns
@@ -106,7 +106,7 @@ class Simulation:
         o = self.o
         self.net = MemoryNetwork(seed=o.seed, latency=o.latency, loss=o.loss,
                                  duplicate=o.duplicate, reorder=o.reorder)
-        self.world = SimWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
+        self.world = KinematicWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
         self.log = EventLog(event_log)
         robot_ids = tuple(r.id for r in mission.robots)
         self.observer = Observer(self.log, robot_ids)

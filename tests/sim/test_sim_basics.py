@@ -78,7 +78,7 @@ def test_a_push_sent_again_with_a_new_goal_does_not_stop_the_box():
     its task's end anyway, and stopping and restarting it told every core the box moved (the
     decisions that followed changed a makespan by 11 %)."""
     from missions.model import Box, Rect, Task, Zone
-    from muster.sim.world import SimWorld
+    from muster.sim.kinematic import KinematicWorld
     from protocol.messages import Command
     from tests.world.builders import PUSHER, mission, role
 
@@ -87,7 +87,7 @@ def test_a_push_sent_again_with_a_new_goal_does_not_stop_the_box():
                 tasks=[Task("p", "push", (role("push"),), object="b", target="z")])
 
     def achieved_at(again: bool) -> float:
-        w = SimWorld(m)
+        w = KinematicWorld(m)
         w.apply(Command(robot="r1", kind="push", task="p", target="b", x=12.0, y=5.5))
         if again:
             w.advance(1.0)
