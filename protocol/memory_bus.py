@@ -3,7 +3,8 @@
 A publish is encoded with the real codec, and every receiver runs the same acceptance code as on
 Zenoh (`protocol.inbound`); the bytes are decoded once per packet and the verdict shared, which is
 equivalent because decoding is a pure function. The network model (latency, loss, duplication,
-reordering, liveliness) is described in `protocol.memory_network`.
+reordering, liveliness) is described in `protocol.memory_network`; `MemoryNetwork` here is that
+network with the factory of its buses.
 
 Time is driven by the caller:
 
@@ -21,6 +22,7 @@ from __future__ import annotations
 import itertools
 import logging
 from collections import deque
+from collections.abc import Sequence
 
 from .bus import (Bus, BusClosed, BusStats, LivelinessHandler, MessageHandler, QueryHandler,
                   Subscription)
@@ -29,8 +31,7 @@ from .errors import ProtocolError
 from .inbound import Inbound, KeyCache
 from .keyexpr import check_keyexpr, intersects
 from .keys import KeySpace, check_id
-from .memory_network import LATEST as _LATEST, LIVE as _LIVE, MSG as _MSG
-from .memory_network import MemoryNetwork, NetworkStats, _Packet
+from .memory_network import LATEST, LIVE, MSG, Network, NetworkStats, Packet
 from .messages import Body, Envelope
 from .qos import QoS, qos_for
 
@@ -44,7 +45,7 @@ class _MemSubscription(Subscription):
                  latest_only: bool) -> None:
         self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
         self.latest_only = latest_only
-        self.latest: dict[str, _Packet] = {}
+        self.latest: dict[str, Packet] = {}
         self.active = True
         self.arrived = 0  # samples that reached this subscription
         self.superseded = 0  # latest_only: samples replaced by a newer one before poll()
@@ -118,7 +119,7 @@ class MemoryBus(Bus):
         data = encode(env)
         self.stats.published[env.type] += 1
         if self._alive:
-            self.network._send(_Packet(key, data))
+            self.network.send(Packet(key, data))
         return env
 
     def subscribe(self, keyexpr: str, handler: MessageHandler, *,
@@ -126,18 +127,14 @@ class MemoryBus(Bus):
         self._check_open()
         sub = _MemSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
         self._subs.append(sub)
-        self._subscriptions_changed(sub, True)
+        self.network.subscription_changed(sub, True)
         return sub
-
-    def _subscriptions_changed(self, sub: "_MemSubscription", added: bool) -> None:
-        # Only the cached routes of keys this key expression matches can change.
-        self.network._index(sub, added)
 
     def declare_token(self) -> None:
         self._check_open()
         if not self._token and self._alive:
             self._token = True
-            self.network._token_change(self.keys.mission, self.node, True)
+            self.network.token_changed(self.keys.mission, self.node, True)
 
     def watch_liveliness(self, handler: LivelinessHandler) -> Subscription:
         self._check_open()
@@ -145,7 +142,7 @@ class MemoryBus(Bus):
         self._watchers.append(watcher)
         # History, as Zenoh's history=True: the tokens alive now are reported at the next poll.
         for node in sorted(self.network.alive_nodes(self.keys.mission)):
-            self._inbox.append((_LIVE, watcher, node, True))
+            self._inbox.append((LIVE, watcher, node, True))
         return watcher
 
     def declare_queryable(self, keyexpr: str, handler: QueryHandler) -> Subscription:
@@ -160,7 +157,7 @@ class MemoryBus(Bus):
         if not self._alive:
             return []
         replies: list[Envelope] = []
-        for bus in list(self.network._buses):
+        for bus in self.network.buses:
             for queryable in list(bus._queryables):
                 if queryable.active and intersects(queryable.keyexpr, keyexpr):
                     for key, data in bus._answer(queryable, keyexpr, params):
@@ -200,7 +197,7 @@ class MemoryBus(Bus):
     def close(self) -> None:
         if self._closed:
             return
-        self._die()
+        self.die()
         self._closed = True
 
     # -- memory-only ---------------------------------------------------------------------------
@@ -219,39 +216,40 @@ class MemoryBus(Bus):
         """False once the bus was killed or closed."""
         return self._alive
 
-    # -- internals -----------------------------------------------------------------------------
+    # -- what the network calls (protocol.memory_network.Endpoint) -----------------------------
 
-    def _check_open(self) -> None:
-        if self._closed:
-            raise BusClosed(f"bus of node {self.node!r} is closed")
+    @property
+    def subscriptions(self) -> Sequence[_MemSubscription]:
+        return self._subs
 
-    def _die(self) -> None:
+    @property
+    def watchers(self) -> Sequence[_MemWatcher]:
+        return self._watchers
+
+    def die(self) -> None:
+        """The node is gone (`MemoryNetwork.kill`, or `close`): its token is lost, nothing
+        reaches it any more."""
         if not self._alive:
             return
         self._alive = False
         if self._token:
             self._token = False
-            self.network._token_change(self.keys.mission, self.node, False)
+            self.network.token_changed(self.keys.mission, self.node, False)
         self._inbox.clear()
         for sub in self._subs:
-            self.network._index(sub, False)
+            self.network.subscription_changed(sub, False)
         for group in (self._subs, self._watchers, self._queryables):
             for item in group:
                 item.active = False
             group.clear()
-        self.network._forget(self)
+        self.network.detach(self)
 
-    def _unsubscribe(self, sub: _MemSubscription) -> None:
-        if sub in self._subs:
-            self._subs.remove(sub)
-        self._subscriptions_changed(sub, False)
-
-    def _arrive(self, item: object, subs: tuple[_MemSubscription, ...]) -> int:
+    def deliver(self, item: object, subs: tuple[_MemSubscription, ...]) -> int:
         """`item` reaches this bus: a packet for `subs` (routed when it was sent), or a
         liveliness change."""
         if not self._alive:
             return 0
-        if type(item) is not _Packet:
+        if type(item) is not Packet:
             self._inbox.append(item)  # liveliness event
             return 1
         self.network.stats.delivered += 1
@@ -263,15 +261,26 @@ class MemoryBus(Bus):
                 if item.key in sub.latest:
                     sub.superseded += 1
                 else:
-                    self._inbox.append((_LATEST, sub, item.key))
+                    self._inbox.append((LATEST, sub, item.key))
                 sub.latest[item.key] = item
             else:
-                self._inbox.append((_MSG, sub, item))
+                self._inbox.append((MSG, sub, item))
         return 1
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BusClosed(f"bus of node {self.node!r} is closed")
+
+    def _unsubscribe(self, sub: _MemSubscription) -> None:
+        if sub in self._subs:
+            self._subs.remove(sub)
+        self.network.subscription_changed(sub, False)
 
     def _dispatch(self, item: tuple) -> int:
         kind = item[0]
-        if kind == _LIVE:
+        if kind == LIVE:
             _, watcher, node, alive = item
             if not watcher.active or alive == (node in watcher.known):
                 return 0
@@ -280,7 +289,7 @@ class MemoryBus(Bus):
             watcher.handler(node, alive)
             return 1
         sub = item[1]
-        packet = item[2] if kind == _MSG else sub.latest.pop(item[2])
+        packet = item[2] if kind == MSG else sub.latest.pop(item[2])
         if not sub.active:
             return 0
         decoded = packet.decoded
@@ -324,3 +333,13 @@ class MemoryBus(Bus):
             self.stats.published[env.type] += 1
             out.append((key, encode(env)))
         return out
+
+
+class MemoryNetwork(Network):
+    """The simulated network (`protocol.memory_network.Network`), making its own buses."""
+
+    def bus(self, node: str, mission: str) -> MemoryBus:
+        """A new bus for `node` in `mission` (a node killed earlier may come back this way)."""
+        bus = MemoryBus(self, node, mission)
+        self.attach(bus)
+        return bus

@@ -1,7 +1,9 @@
 """The simulated network behind `MemoryBus`: clock, seeded delivery faults, routing, tokens.
 
-`MemoryNetwork` plays the router. It owns the random generator (one seed reproduces a run) and
-the clock; nothing here reads wall time.
+`Network` plays the router. It owns the random generator (one seed reproduces a run) and the
+clock; nothing here reads wall time. It knows its buses only as `Endpoint`s, so that this module
+does not import the bus's (`protocol.memory_bus.MemoryNetwork` is this network with the factory
+of its buses, `bus()`).
 
 Delivery model, per receiver (each link is independent): lost with probability `loss`; else
 scheduled at now + latency (a constant, or uniform in (lo, hi)); with probability `reorder` an
@@ -21,21 +23,41 @@ import itertools
 import random
 from collections import Counter
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 from .errors import ProtocolError
 from .keyexpr import FamilyCache, intersects
+from .keys import KeySpace
 from .messages import Envelope
 
 FAMILY_CHUNK = 3  # muster/v1/<mission>/<family>/...
 
-if TYPE_CHECKING:
-    from .memory_bus import MemoryBus
-
 MSG, LATEST, LIVE = 0, 1, 2  # kinds of the items in a bus's inbox
 
 
-class _Packet:
+class Endpoint(Protocol):
+    """What the network needs of a bus on it (`protocol.memory_bus.MemoryBus` is one)."""
+
+    node: str
+    keys: KeySpace
+
+    @property
+    def subscriptions(self) -> Sequence[Any]:
+        """Its live subscriptions, in the order they were declared."""
+
+    @property
+    def watchers(self) -> Sequence[Any]:
+        """Its live liveliness watchers."""
+
+    def deliver(self, item: object, subs: tuple) -> int:
+        """`item` (a `Packet` for `subs`, or a liveliness item) arrives; 1 if it was taken."""
+
+    def die(self) -> None:
+        """The node is gone (killed): its token, subscriptions and inbox with it."""
+
+
+class Packet:
     """One published sample: key, bytes, and the decode verdict once a receiver computed it."""
 
     __slots__ = ("key", "data", "decoded", "accepted")
@@ -59,8 +81,8 @@ class NetworkStats:
     reordered: int = 0
 
 
-class MemoryNetwork:
-    """A simulated network joining `MemoryBus`es; see the module docstring for the model."""
+class Network:
+    """A simulated network joining buses; see the module docstring for the model."""
 
     def __init__(self, seed: int = 0, latency: float | tuple[float, float] = 0.0,
                  loss: float = 0.0, duplicate: float = 0.0, reorder: float = 0.0,
@@ -79,9 +101,9 @@ class MemoryNetwork:
         self._loss, self._duplicate, self._reorder = loss, duplicate, reorder
         self._reorder_window = reorder_window
         self._now = 0.0
-        self._heap: list[tuple[float, int, MemoryBus, object, tuple]] = []
+        self._heap: list[tuple[float, int, Endpoint, object, tuple]] = []
         self._counter = itertools.count()
-        self._buses: list[MemoryBus] = []  # live buses, creation order (keeps runs deterministic)
+        self._buses: list[Endpoint] = []  # live buses, creation order (keeps runs deterministic)
         self._routes = FamilyCache(FAMILY_CHUNK)  # key -> tuple of receiving buses
         # Subscriptions indexed by the key family chunk they name literally, so routing a new
         # key looks only at the subscriptions that can match it (bids go to one auctioneer,
@@ -121,7 +143,7 @@ class MemoryNetwork:
         heap, moved = self._heap, 0
         while heap and heap[0][0] <= t:
             _, _, bus, item, subs = heapq.heappop(heap)
-            moved += bus._arrive(item, subs)
+            moved += bus.deliver(item, subs)
         return moved
 
     def flush(self) -> int:
@@ -130,27 +152,28 @@ class MemoryNetwork:
         heap, moved = self._heap, 0
         while heap:
             _, _, bus, item, subs = heapq.heappop(heap)
-            moved += bus._arrive(item, subs)
+            moved += bus.deliver(item, subs)
         return moved
 
     # -- nodes ---------------------------------------------------------------------------------
 
-    def bus(self, node: str, mission: str) -> "MemoryBus":
-        """A new bus for `node` in `mission` (a node killed earlier may come back this way)."""
-        from .memory_bus import MemoryBus  # the bus module imports this one
-
-        bus = MemoryBus(self, node, mission)
+    def attach(self, bus: Endpoint) -> None:
+        """`bus` joins the network (a node killed earlier may come back this way)."""
         self._order[id(bus)] = len(self._order)
         self._buses.append(bus)
         self._routes.clear()
-        return bus
+
+    @property
+    def buses(self) -> tuple[Endpoint, ...]:
+        """The live buses, in the order they joined."""
+        return tuple(self._buses)
 
     def kill(self, node: str) -> int:
         """Simulate SIGKILL of every live bus of `node`: its token is lost, it publishes into the
         void and receives nothing. Returns the number of buses killed."""
         victims = [b for b in self._buses if b.node == node]
         for bus in victims:
-            bus._die()
+            bus.die()
         return len(victims)
 
     def alive_nodes(self, mission: str) -> set[str]:
@@ -159,13 +182,55 @@ class MemoryNetwork:
     def inject(self, key: str, data: bytes) -> None:
         """Put raw bytes on `key` as an unknown publisher would (tests, fuzzing)."""
         self.stats.sent += 1
-        packet = _Packet(key, data)
+        packet = Packet(key, data)
         for bus, subs in self._route(key):
             self._schedule(bus, packet, subs)
 
-    # -- internals used by MemoryBus -----------------------------------------------------------
+    # -- what the buses tell the network -------------------------------------------------------
 
-    def _route(self, key: str) -> tuple[tuple["MemoryBus", tuple], ...]:
+    def send(self, packet: Packet) -> None:
+        """A bus published `packet`."""
+        self.stats.sent += 1
+        for bus, subs in self._route(packet.key):
+            self._schedule(bus, packet, subs)
+
+    def subscription_changed(self, sub: Any, added: bool) -> None:
+        """A bus declared (or undeclared) `sub`: only the cached routes of the keys its key
+        expression matches can change."""
+        chunks = sub.keyexpr.split("/")
+        family = chunks[FAMILY_CHUNK] if len(chunks) > FAMILY_CHUNK else "**"
+        wild = any("*" in c for c in chunks[:FAMILY_CHUNK + 1]) or len(chunks) <= FAMILY_CHUNK
+        group = self._wild_subs if wild else self._family_subs.setdefault(family, [])
+        if added:
+            group.append(sub)
+        elif sub in group:
+            group.remove(sub)
+        self._routes.drop_matching(sub.keyexpr)
+
+    def token_changed(self, mission: str, node: str, alive: bool) -> None:
+        """A bus of `node` declared (alive) or lost its liveliness token."""
+        k = (mission, node)
+        self._tokens[k] += 1 if alive else -1
+        if self._tokens[k] != (1 if alive else 0):
+            return  # another bus of that node still holds (or already held) the token
+        if not alive:
+            del self._tokens[k]
+        t = self._now + self._lo
+        for bus in self._buses:
+            if bus.keys.mission == mission:
+                for w in bus.watchers:
+                    heapq.heappush(self._heap,
+                                   (t, next(self._counter), bus, (LIVE, w, node, alive), ()))
+
+    def detach(self, bus: Endpoint) -> None:
+        """`bus` left the network (closed or killed)."""
+        if bus in self._buses:
+            self._buses.remove(bus)
+        self._routes.clear()
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _route(self, key: str) -> tuple[tuple[Endpoint, tuple], ...]:
         """The receivers of `key`: (bus, its subscriptions matching it), in bus creation then
         subscription order. Computed once per key, as a router does, not once per receiver."""
         route = self._routes.get(key)
@@ -176,30 +241,15 @@ class MemoryNetwork:
                    for sub in group if sub.active and intersects(sub.keyexpr, key)}
             buses = sorted({id(sub.bus): sub.bus for sub in hit}.values(),
                            key=lambda b: self._order[id(b)])
-            route = tuple((bus, tuple(s for s in bus._subs if s in hit)) for bus in buses)
+            route = tuple((bus, tuple(s for s in bus.subscriptions if s in hit))
+                          for bus in buses)
             self._routes.set(key, route)
         return route
-
-    def _index(self, sub, add: bool) -> None:
-        chunks = sub.keyexpr.split("/")
-        family = chunks[FAMILY_CHUNK] if len(chunks) > FAMILY_CHUNK else "**"
-        wild = any("*" in c for c in chunks[:FAMILY_CHUNK + 1]) or len(chunks) <= FAMILY_CHUNK
-        group = self._wild_subs if wild else self._family_subs.setdefault(family, [])
-        if add:
-            group.append(sub)
-        elif sub in group:
-            group.remove(sub)
-        self._routes.drop_matching(sub.keyexpr)
-
-    def _send(self, packet: _Packet) -> None:
-        self.stats.sent += 1
-        for bus, subs in self._route(packet.key):
-            self._schedule(bus, packet, subs)
 
     def _latency(self) -> float:
         return self._lo if self._lo == self._hi else self.rng.uniform(self._lo, self._hi)
 
-    def _schedule(self, bus: "MemoryBus", packet: _Packet, subs: tuple) -> None:
+    def _schedule(self, bus: Endpoint, packet: Packet, subs: tuple) -> None:
         rng, stats = self.rng, self.stats
         if self._loss and rng.random() < self._loss:
             stats.lost += 1
@@ -215,22 +265,3 @@ class MemoryNetwork:
                            (self._now + self._latency(), next(self._counter), bus, packet, subs))
             stats.duplicated += 1
             stats.scheduled += 1
-
-    def _token_change(self, mission: str, node: str, alive: bool) -> None:
-        k = (mission, node)
-        self._tokens[k] += 1 if alive else -1
-        if self._tokens[k] != (1 if alive else 0):
-            return  # another bus of that node still holds (or already held) the token
-        if not alive:
-            del self._tokens[k]
-        t = self._now + self._lo
-        for bus in self._buses:
-            if bus.keys.mission == mission:
-                for w in bus._watchers:
-                    heapq.heappush(self._heap,
-                                   (t, next(self._counter), bus, (LIVE, w, node, alive), ()))
-
-    def _forget(self, bus: "MemoryBus") -> None:
-        if bus in self._buses:
-            self._buses.remove(bus)
-        self._routes.clear()

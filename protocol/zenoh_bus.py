@@ -35,7 +35,7 @@ from .keys import KeySpace, check_id
 from .messages import Body, Envelope
 from .qos import QoS, qos_for
 from .zenoh_config import DEFAULT_LEASE_MS, client_config, init_logging
-from .zenoh_receive import (ENCODING, LATEST, LIVE, MSG, WAKE, ZenohQueryable,
+from .zenoh_receive import (ENCODING, LATEST, LIVE, MSG, WAKE, BusLink, ZenohQueryable,
                             ZenohSubscription, ZenohWatcher)
 
 log = logging.getLogger("muster.bus")
@@ -100,6 +100,8 @@ class ZenohBus(Bus):
         except (ValueError, zenoh.ZError) as exc:
             raise BusError(f"node {node!r}: cannot connect to a router at {connect}: "
                            f"{_short(exc)}") from None
+        self._link = BusLink(self.node, self._session, self._queue, self._forget,
+                             self._reply_bytes)
         _OPEN.add(self)
 
     # -- Bus -----------------------------------------------------------------------------------
@@ -118,7 +120,7 @@ class ZenohBus(Bus):
     def subscribe(self, keyexpr: str, handler: MessageHandler, *,
                   latest_only: bool = False) -> Subscription:
         self._check_open()
-        sub = ZenohSubscription(self, check_keyexpr(keyexpr), handler, latest_only)
+        sub = ZenohSubscription(self._link, check_keyexpr(keyexpr), handler, latest_only)
         self._entities.add(sub)
         return sub
 
@@ -132,13 +134,13 @@ class ZenohBus(Bus):
         self._check_open()
         # History: tokens alive now are reported too, and no concurrent join is missed
         # (docs/zenoh.md §4).
-        watcher = ZenohWatcher(self, handler)
+        watcher = ZenohWatcher(self._link, self.keys.alive_all(), handler)
         self._entities.add(watcher)
         return watcher
 
     def declare_queryable(self, keyexpr: str, handler: QueryHandler) -> Subscription:
         self._check_open()
-        queryable = ZenohQueryable(self, check_keyexpr(keyexpr), handler)
+        queryable = ZenohQueryable(self._link, check_keyexpr(keyexpr), handler)
         self._entities.add(queryable)
         return queryable
 
@@ -276,6 +278,11 @@ class ZenohBus(Bus):
             self._publishers[key] = publisher
             self._declared[key] = qos
         return publisher
+
+    def _forget(self, receiver: Subscription, entity: Any) -> None:
+        """`receiver` was undeclared: its zenoh `entity` goes, and the bus forgets it."""
+        self._undeclare(entity)
+        self._entities.discard(receiver)
 
     def _reply_bytes(self, body: Body) -> tuple[str, bytes]:
         env = make_envelope(self.node, next(self._seq), body, 0.0, time.time())

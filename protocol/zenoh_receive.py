@@ -14,22 +14,26 @@ thread waiting for the GIL, and the link stays read whatever the Python side is 
 a process that did not close its session (docs/zenoh.md §8); pumps are daemon threads.
 
 A pump ends when its entity is undeclared (the channel disconnects) or the session closes.
+
+The receivers get what they need of their bus as a `BusLink` (its session, its queue, how to
+forget an undeclared receiver, how to encode a reply), so this module does not import the bus.
 """
 
 from __future__ import annotations
 
 import logging
+import queue
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import zenoh
 
 from .bus import LivelinessHandler, MessageHandler, QueryHandler, Subscription
 from .keyexpr import intersects
-
-if TYPE_CHECKING:
-    from .zenoh_bus import ZenohBus
+from .messages import Body
 
 log = logging.getLogger("muster.bus")
 
@@ -41,14 +45,26 @@ MSG, LATEST, LIVE, WAKE = 0, 1, 2, 3  # kinds of the items on the bus's queue
 CHANNEL_CAPACITY = 4096
 
 
-def _start_pump(name: str, handler: Any, on_item: Any, bus: "ZenohBus") -> threading.Thread:
+@dataclass(frozen=True)
+class BusLink:
+    """What the receivers of one bus need of it."""
+
+    node: str  # the bus's node id, for log lines
+    session: zenoh.Session
+    inbox: queue.Queue[tuple]  # the pumps put what arrives here; the bus's poll() takes it
+    # a receiver was undeclared: undeclare its zenoh entity (given) and forget the receiver
+    forget: Callable[[Subscription, Any], None]
+    reply: Callable[[Body], tuple[str, bytes]]  # a queryable's answer: its key and bytes
+
+
+def _start_pump(name: str, handler: Any, on_item: Any, node: str) -> threading.Thread:
     def pump() -> None:
         try:
             for item in handler:
                 try:
                     on_item(item)
                 except Exception:  # the pump must go on receiving whatever one item does
-                    log.exception("%s: %s: handling a received item failed", bus.node, name)
+                    log.exception("%s: %s: handling a received item failed", node, name)
         except Exception:  # the channel went away with the session: nothing more to pump
             pass
 
@@ -61,9 +77,9 @@ class ZenohSubscription(Subscription):
     """A subscriber whose samples a pump moves to the bus's queue (`latest_only`: the newest
     sample per key is kept aside and one queue item says "take the latest of this key")."""
 
-    def __init__(self, bus: "ZenohBus", keyexpr: str, handler: MessageHandler,
+    def __init__(self, link: BusLink, keyexpr: str, handler: MessageHandler,
                  latest_only: bool) -> None:
-        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
+        self.link, self.keyexpr, self.handler = link, keyexpr, handler
         self.latest_only = latest_only
         self.latest: dict[str, tuple[bytes, float]] = {}
         self.lock = threading.Lock()
@@ -74,8 +90,8 @@ class ZenohSubscription(Subscription):
         # never makes the transport wait.
         channel = (zenoh.handlers.RingChannel(1) if latest_only
                    else zenoh.handlers.FifoChannel(CHANNEL_CAPACITY))
-        self.entity = bus.session.declare_subscriber(keyexpr, channel)
-        self.thread = _start_pump(keyexpr, self.entity.handler, self.on_sample, bus)
+        self.entity = link.session.declare_subscriber(keyexpr, channel)
+        self.thread = _start_pump(keyexpr, self.entity.handler, self.on_sample, link.node)
 
     def on_sample(self, sample: zenoh.Sample) -> None:
         if sample.kind != zenoh.SampleKind.PUT:
@@ -88,9 +104,9 @@ class ZenohSubscription(Subscription):
                 self.superseded += not fresh
                 self.latest[key] = (data, wall)
         if not self.latest_only:
-            self.bus._queue.put((MSG, self, key, data, wall))
+            self.link.inbox.put((MSG, self, key, data, wall))
         elif fresh:
-            self.bus._queue.put((LATEST, self, key))
+            self.link.inbox.put((LATEST, self, key))
 
     def take_latest(self, key: str) -> tuple[bytes, float] | None:
         with self.lock:
@@ -99,62 +115,60 @@ class ZenohSubscription(Subscription):
     def undeclare(self) -> None:
         if self.active:
             self.active = False
-            self.bus._undeclare(self.entity)
-            self.bus._entities.discard(self)
+            self.link.forget(self, self.entity)
 
 
 class ZenohWatcher(Subscription):
-    """A liveliness subscriber (with history: the tokens alive now are reported too)."""
+    """A liveliness subscriber to the tokens on `keyexpr` (with history: the tokens alive now
+    are reported too)."""
 
-    def __init__(self, bus: "ZenohBus", handler: LivelinessHandler) -> None:
-        self.bus, self.handler = bus, handler
+    def __init__(self, link: BusLink, keyexpr: str, handler: LivelinessHandler) -> None:
+        self.link, self.handler = link, handler
         self.known: set[str] = set()
         self.active = True
-        self.entity = bus.session.liveliness().declare_subscriber(
-            bus.keys.alive_all(), zenoh.handlers.FifoChannel(CHANNEL_CAPACITY), history=True)
-        self.thread = _start_pump("liveliness", self.entity.handler, self.on_sample, bus)
+        self.entity = link.session.liveliness().declare_subscriber(
+            keyexpr, zenoh.handlers.FifoChannel(CHANNEL_CAPACITY), history=True)
+        self.thread = _start_pump("liveliness", self.entity.handler, self.on_sample, link.node)
 
     def on_sample(self, sample: zenoh.Sample) -> None:
         node = str(sample.key_expr).rsplit("/", 1)[-1]
-        self.bus._queue.put((LIVE, self, node, sample.kind == zenoh.SampleKind.PUT,
+        self.link.inbox.put((LIVE, self, node, sample.kind == zenoh.SampleKind.PUT,
                              time.time()))
 
     def undeclare(self) -> None:
         if self.active:
             self.active = False
-            self.bus._undeclare(self.entity)
-            self.bus._entities.discard(self)
+            self.link.forget(self, self.entity)
 
 
 class ZenohQueryable(Subscription):
     """A queryable answered on its pump thread (the Bus contract: handlers only read immutable
     data); every query is finalised so getters never wait for their timeout."""
 
-    def __init__(self, bus: "ZenohBus", keyexpr: str, handler: QueryHandler) -> None:
-        self.bus, self.keyexpr, self.handler = bus, keyexpr, handler
+    def __init__(self, link: BusLink, keyexpr: str, handler: QueryHandler) -> None:
+        self.link, self.keyexpr, self.handler = link, keyexpr, handler
         self.active = True
-        self.entity = bus.session.declare_queryable(keyexpr,
-                                                    zenoh.handlers.FifoChannel(256))
+        self.entity = link.session.declare_queryable(keyexpr,
+                                                     zenoh.handlers.FifoChannel(256))
         self.thread = _start_pump(f"queryable {keyexpr}", self.entity.handler, self.on_query,
-                                  bus)
+                                  link.node)
 
     def on_query(self, query: zenoh.Query) -> None:
         try:
             asked = str(query.key_expr)
             for body in self.handler(asked, str(query.parameters)):
-                key, data = self.bus._reply_bytes(body)
+                key, data = self.link.reply(body)
                 if intersects(key, asked):
                     query.reply(key, data, encoding=ENCODING)
                 else:
                     log.warning("%s: reply on %s does not match query %s; dropped",
-                                self.bus.node, key, asked)
+                                self.link.node, key, asked)
         except Exception:
-            log.exception("%s: queryable %s failed", self.bus.node, self.keyexpr)
+            log.exception("%s: queryable %s failed", self.link.node, self.keyexpr)
         finally:
             query.drop()  # finalise now: the getter gets its answer without waiting for timeout
 
     def undeclare(self) -> None:
         if self.active:
             self.active = False
-            self.bus._undeclare(self.entity)
-            self.bus._entities.discard(self)
+            self.link.forget(self, self.entity)

@@ -15,7 +15,7 @@ from agent.core import DecisionCore
 from agent.events import Publish
 from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
 from missions.loader import load_mission
-from protocol.memory_network import MemoryNetwork
+from protocol.memory_bus import MemoryNetwork
 from protocol.messages import BodyState, Command, RobotState, Snapshot, Status, TaskBelief
 
 MISSION = load_mission("missions/smoke.toml")
