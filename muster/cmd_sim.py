@@ -46,9 +46,11 @@ def register(app: typer.Typer) -> None:
         Example: muster sim missions/warehouse.toml --robots 8 --kill r3@20 --json out.json
         """
         with user_errors(verbose):
-            req = SimRequest(mission, robots, strategy, seed, tuple(kill), latency, loss,
-                             duplicate, reorder, duration_noise,
-                             timeout if max_time is None else max_time, json_file, run_dir)
+            req = SimRequest(mission, robots=robots, strategy=strategy, seed=seed,
+                             kills=tuple(kill), latency=latency, loss=loss, duplicate=duplicate,
+                             reorder=reorder, duration_noise=duration_noise,
+                             max_time=timeout if max_time is None else max_time,
+                             json_file=json_file, run_dir=run_dir)
             result, out_dir = run_sim(req)
         if not quiet:
             print_summary(result, out_dir)

@@ -69,7 +69,7 @@ def up(
     with user_errors(verbose):
         req = UpRequest(mission, robots=robots, strategy=strategy, speed=speed, seed=seed,
                         headless=headless, json_file=json_file, run_dir=run_dir,
-                        kills=tuple(kill), timeout=timeout or None, router=router, verbose=verbose,
+                        kills=tuple(kill), timeout=timeout or None, router=router,
                         ready_timeout=ready_timeout, journal=journal,
                         stall_timeout=stall_timeout, faults=tuple(fault), listen=listen,
                         agent_nice=agent_nice)

@@ -159,12 +159,3 @@ class Crew:
         yield Command(robot=rid, kind="board", task=task.id, target=carrier)
         yield lambda: self.sim.tasks.achieved(task.id)
         yield Command(robot=rid, kind="alight", task="")
-
-
-def run_mission(sim, timeout: float, every: int = 6) -> bool:
-    """Drive `sim` with a `Crew` until every task is achieved or `timeout` sim seconds."""
-    crew = Crew(sim)
-    while sim.time < timeout and not crew.finished():
-        crew.tick()
-        sim.step(every)
-    return crew.finished()

@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import TypeVar
 
 import typer
 
 EXIT_OK = 0
 EXIT_NOT_ACHIEVED = 1
 EXIT_BAD_INPUT = 2
-
-T = TypeVar("T")
 
 
 class UsageError(Exception):
@@ -33,8 +30,3 @@ def user_errors(verbose: bool = False) -> Iterator[None]:
         for line in str(exc).splitlines() or [type(exc).__name__]:
             print(f"muster: error: {line}", file=sys.stderr)
         raise typer.Exit(EXIT_BAD_INPUT) from None
-
-
-def run_user(fn: Callable[[], T], verbose: bool = False) -> T:
-    with user_errors(verbose):
-        return fn()

@@ -20,7 +20,7 @@ import logging
 import shutil
 import signal
 import time
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
 
 from missions.dump import dumps_mission
@@ -56,6 +56,7 @@ USAGE_EVERY = 5.0  # wall s between readings of the processes' memory and CPU
 @dataclass(frozen=True)
 class UpRequest:
     mission: str
+    _: KW_ONLY  # options by name only: a dozen in a row, by position, are easily misread
     robots: int | None = None
     strategy: str = "dptss"
     speed: float = 1.0
@@ -66,7 +67,6 @@ class UpRequest:
     kills: tuple[str, ...] = ()
     timeout: float | None = DEFAULT_TIMEOUT  # wall seconds for the whole run (None: never)
     router: str | None = None
-    verbose: bool = False
     ready_timeout: float = 60.0  # wall seconds for every process to come up
     journal: bool = False  # every agent journals its core's events to logs/<id>.journal
     stall_timeout: float | None = None  # sim s without task progress: stalled (None: derived)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 from pathlib import Path
 
 from rich.console import Console
@@ -21,6 +21,7 @@ from .engine import SimOptions, SimResult, Simulation
 @dataclass(frozen=True)
 class SimRequest:
     mission: str
+    _: KW_ONLY  # options by name only: a dozen in a row, by position, are easily misread
     robots: int | None = None
     strategy: str = "dptss"
     seed: int = 0
