@@ -25,19 +25,18 @@ from pathlib import Path
 
 from missions.dump import dumps_mission
 from missions.model import Mission
-from monitor.events import append_event, event, read_events
+from monitor.events import read_events
 from protocol.bus import BusError
 from protocol.keys import MONITOR_NODE
 from protocol.zenoh_bus import ZenohBus
 
-from .children import (Child, NotReady, endpoint_free, free_endpoint, muster_argv,
-                       signal_group, spawn, stop_groups)
+from .children import Child, NotReady, endpoint_free, free_endpoint, muster_argv, spawn, stop_groups
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, UsageError
-from .crash import crash_faults
 from .inputs import check_strategy, load_any, parse_kills
 from .progress import make_progress
 from .resources import UsageLog
 from .run_summary import KillRecord, run_summary
+from .run_kills import KillSchedule
 from .rundir import RunDir, RunTable
 from .disrupt import Disruptions
 from .faultplan import parse_faults
@@ -107,6 +106,7 @@ class Launcher:
             raise UsageError(f"--agent-nice must be within 0..19, got {req.agent_nice}")
         self.disrupt: Disruptions | None = None
         self.rd = RunDir.create(self.mission.id, req.run_dir)
+        self.kill_schedule = KillSchedule(self.kills, self.rd, self._say)
         self.children: dict[str, Child] = {}
         self.table: RunTable | None = None
         self.bus: ZenohBus | None = None
@@ -317,8 +317,8 @@ class Launcher:
         if time.monotonic() >= self._next_usage:
             self._next_usage = time.monotonic() + USAGE_EVERY
             self._sample_usage()
-        self._apply_kills()
-        self._observe_kills()
+        self.kill_schedule.apply_due(w, self.bus, self.progress, self.children)
+        self.kill_schedule.observe(w)
         if self.disrupt is not None and self.disrupt.specs:
             for line in self.disrupt.step(w.now(), w.alive, w.losses,
                                           self.bus.router_connected()):
@@ -346,52 +346,6 @@ class Launcher:
             w.check_world()
         self.progress.update()
         return None
-
-    def _apply_kills(self) -> None:
-        w = self.watch
-        assert w is not None
-        now = w.now()
-        for k in self.kills:
-            if k.done or now < k.at:
-                continue
-            info = self.rd.read_table().processes.get(k.robot)  # revived: a new pid
-            k.t, k.tasks = now, w.commitments(k.robot)
-            k.pid = info.pid if info else 0
-            k.wall = time.time()
-            if info is not None:
-                signal_group(info.pgid, signal.SIGKILL)
-            for fault in crash_faults(k.robot, w.world_state):  # its body stops too
-                self.bus.publish(fault, sim_time=now)
-            w.observer.killed(now, k.robot)
-            if self.progress is not None:
-                self.progress.killed(k.robot)
-            # The fault goes into the monitor's log (it cannot know a death was injected).
-            append_event(self.rd.events, event(now, "robot_killed", robot=k.robot,
-                                               wall=round(k.wall, 6)))
-            child = self.children.get(k.robot)
-            if child is not None:
-                child.popen.poll()
-            self._say(f"killed {k.robot} (pid {k.pid}) at t={now:.2f}"
-                      + (f", was on {', '.join(sorted(k.tasks))}" if k.tasks else ""))
-
-    def _observe_kills(self) -> None:
-        w = self.watch
-        assert w is not None
-        for k in self.kills:
-            if not k.done:
-                continue
-            if k.detected_wall is None:
-                later = [x for x in w.losses.get(k.robot, []) if x >= k.wall]
-                if later:
-                    k.detected_wall = later[0]
-                    self._say(f"{k.robot} seen dead after {(later[0] - k.wall) * 1e3:.1f} ms")
-            if k.reassigned_wall is None and k.tasks:
-                for aw in w.awards:
-                    if aw.wall >= k.wall and aw.task in k.tasks and k.robot not in aw.members:
-                        k.reassigned_wall, k.reassigned_task = aw.wall, aw.task
-                        self._say(f"{aw.task} reassigned to {', '.join(aw.members)} "
-                                  f"{(aw.wall - k.wall) * 1e3:.0f} ms after the kill")
-                        break
 
     def _await_monitor_end(self, timeout: float = 5.0) -> None:
         """Give a live monitor the time to hear the last task events and write its run_end
