@@ -4,6 +4,7 @@ checker also demands that a mission the survivors can achieve is achieved)."""
 
 from __future__ import annotations
 
+from agent.strategies import BUILTIN
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -32,7 +33,7 @@ def scenarios(draw):
     robots = [r.id for r in mission.robots]
     kills = draw(st.lists(st.tuples(st.sampled_from(robots), st.floats(0.0, 30.0)),
                           max_size=2, unique_by=lambda k: k[0]))
-    strategy = draw(st.sampled_from(["dptss", "greedy"]))
+    strategy = draw(st.sampled_from(list(BUILTIN)))
     opts = SimOptions(
         strategy=strategy, strategy_options=FEW_PASSES if strategy == "dptss" else None,
         seed=seed,

@@ -5,6 +5,7 @@ invariants hold on the event log so far, and at the end every invariant holds.""
 from __future__ import annotations
 
 import pytest
+from agent.strategies import BUILTIN
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
@@ -24,7 +25,7 @@ class Team(RuleBasedStateMachine):
     sim: Simulation
 
     @initialize(seed=st.integers(0, 5000), tasks=st.integers(3, 8), robots=st.integers(3, 6),
-                strategy=st.sampled_from(["dptss", "greedy"]),
+                strategy=st.sampled_from(list(BUILTIN)),
                 latency=st.sampled_from([0.0, 0.01, 0.05]),
                 dup=st.sampled_from([0.0, 0.1]), reorder=st.sampled_from([0.0, 0.1]))
     def setup(self, seed, tasks, robots, strategy, latency, dup, reorder):

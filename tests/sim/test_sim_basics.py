@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from agent.strategies import BUILTIN
 from pathlib import Path
 
 import pytest
@@ -21,7 +22,7 @@ def psplib(name: str):
     return to_mission(parse_sm(J30 / f"{name}.sm"))
 
 
-@pytest.mark.parametrize("strategy", ["dptss", "greedy"])
+@pytest.mark.parametrize("strategy", list(BUILTIN))
 def test_smoke_mission_is_achieved(strategy):
     m = load_mission(ROOT / "missions/smoke.toml")
     r = simulate(m, SimOptions(strategy=strategy))
