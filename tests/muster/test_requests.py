@@ -37,7 +37,10 @@ def test_sim_hands_every_option_to_its_field(monkeypatch) -> None:
             "--json", "out.json", "--run-dir", "rd"]
     done = CliRunner().invoke(cli.build("sim"), args)
     assert done.exit_code == 2 and "recorded" in done.output, done.output
-    assert seen == [SimRequest(WAREHOUSE, robots=5, strategy="greedy", seed=7, kills=("r2@3",),
+    from agent.strategies import NoOptions
+
+    assert seen == [SimRequest(WAREHOUSE, robots=5, strategy="greedy",
+                               strategy_options=NoOptions(), seed=7, kills=("r2@3",),
                                latency=0.01, loss=0.02, duplicate=0.03, reorder=0.04,
                                duration_noise=0.05, max_time=99.0, json_file="out.json",
                                run_dir="rd")]
