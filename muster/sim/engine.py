@@ -1,8 +1,8 @@
 """`muster sim`: a deterministic discrete-event simulation of a whole team in one process.
 
 N decision cores talk through the in-memory bus (seeded latency, loss, duplication, reordering);
-a kinematic world (muster.sim.world) plays the world; a silent observer writes the same event log
-a real run's monitor writes. Time jumps from event to event; one seed gives one run.
+a kinematic world (muster.sim.kinematic) plays the world; a silent observer writes the same event
+log a real run's monitor writes. Time jumps from event to event; one seed gives one run.
 """
 
 from __future__ import annotations
@@ -24,12 +24,12 @@ from missions.model import Mission
 from monitor.events import EventLog
 from monitor.observer import Observer
 from monitor.summary import summarize
-from protocol.keys import WORLD_NODE
+from protocol.keys import ROBOT_FAMILIES, WORLD_NODE
 from protocol.dedup import SeenFilter
 from protocol.memory_bus import MemoryNetwork
 from protocol.messages import Command, Envelope, TaskEvent
 
-from .world import SimWorld
+from .kinematic import KinematicWorld
 
 OBSERVER_NODE = "observer"
 MAX_TURNS_PER_INSTANT = 10_000  # a bug detector: real exchanges settle in a few turns
@@ -69,6 +69,7 @@ class SimOptions:
     kills: tuple[tuple[str, float], ...] = ()  # (robot, sim time)
     max_time: float = 1e6  # sim seconds; the run stops unachieved past this
     config: CoreConfig = field(default_factory=CoreConfig)
+    strategy_options: object = None  # the strategy's options object (None: its defaults)
 
 
 @dataclass
@@ -106,7 +107,7 @@ class Simulation:
         o = self.o
         self.net = MemoryNetwork(seed=o.seed, latency=o.latency, loss=o.loss,
                                  duplicate=o.duplicate, reorder=o.reorder)
-        self.world = SimWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
+        self.world = KinematicWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
         self.log = EventLog(event_log)
         robot_ids = tuple(r.id for r in mission.robots)
         self.observer = Observer(self.log, robot_ids)
@@ -137,13 +138,13 @@ class Simulation:
         self.obs_bus.subscribe(self.obs_bus.keys.all(), self._on_observed)
         self.obs_bus.watch_liveliness(
             lambda node, alive: self.observer.on_liveliness(self.net.now, node, alive))
-        families = ("status", "intent", "auction", "award", "leave", "task")
         for r in robot_ids:
-            core = DecisionCore(m, r, self.o.strategy, self.o.config)
+            core = DecisionCore(m, r, self.o.strategy, self.o.config,
+                                options=self.o.strategy_options, seed=self.o.seed)
             self.cores[r] = core
             bus = net.bus(r, m.id)
             self.buses[r] = bus
-            for fam in families:
+            for fam in ROBOT_FAMILIES:
                 bus.subscribe(bus.keys.family_all(fam), self._peer_handler(r))
             bus.watch_liveliness(self._liveliness_handler(r))
             bus.declare_token()
