@@ -4,6 +4,7 @@ here with a stand-in for `muster up` that exits as the launcher does."""
 
 from __future__ import annotations
 
+import re
 import shutil
 import signal
 import sys
@@ -48,4 +49,6 @@ def test_ctrl_c_of_make_demo_leaves_no_error_line(procs, tmp_path, code, clean) 
     make.wait_for(r"^UP up missions/warehouse.toml")
     make.signal(signal.SIGINT)  # to the whole process group, as a terminal's Ctrl-C
     make.wait(10)
-    assert ("make: ***" not in make.output()) == clean, make.output()
+    # (under `make test` the recipe's make is a sub-make: "make[1]: ***")
+    assert (re.search(r"make(\[\d+\])?: \*\*\*", make.output()) is None) == clean, \
+        make.output()
