@@ -65,10 +65,11 @@ class Clocks:
         self._progress: dict[str, _Progress] = {}
         self._bound: dict[tuple[str, float], float] = {}
 
-    def observe(self, state: "MissionState") -> None:
-        """Take in the reducer's picture as it is now (the view does, at every frame)."""
+    def observe(self, state: "MissionState", states: dict[str, str] | None = None) -> None:
+        """Take in the reducer's picture as it is now (the view does, at every frame);
+        `states`: every task's display state, when the caller has them already."""
         now = state.sim_time
-        states = state.task_states()
+        states = state.task_states() if states is None else states
         for tid, ti in state.tasks.items():
             st = states[tid]
             if tid not in self._task:  # first sight (a late attach): when it really began

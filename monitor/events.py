@@ -118,6 +118,11 @@ def read_events(path: str | Path) -> list[Event]:
     return list(_iter_events(Path(path).read_text(encoding="utf-8").splitlines()))
 
 
+def parse_events(data: bytes) -> list[Event]:
+    """The records of a chunk of an event log (a reader following the log as it grows)."""
+    return list(_iter_events(data.decode("utf-8", "replace").splitlines()))
+
+
 def _iter_events(lines: Iterable[str]) -> Iterator[Event]:
     for line in lines:
         line = line.strip()

@@ -57,8 +57,9 @@ class Frame:
 
     @classmethod
     def of(cls, state: "MissionState", clocks: Clocks) -> "Frame":
-        clocks.observe(state)
-        return cls(state, clocks, state.task_states(), clocks.stalled(state))
+        states = state.task_states()  # (once per frame: each is a scan of the coalitions)
+        clocks.observe(state, states)
+        return cls(state, clocks, states, clocks.stalled(state))
 
 
 def duration(seconds: float | None) -> str:

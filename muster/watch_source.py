@@ -16,6 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from monitor.events import parse_events
 from monitor.state import MissionState
 from protocol.keys import MONITOR_NODE, WORLD_NODE
 
@@ -37,20 +38,8 @@ def resume_from_log(state: MissionState, events: Path) -> int:
         return 0
     cut = data.rfind(b"\n") + 1
     if cut:
-        state.resume(read_events_text(data[:cut]))
+        state.resume(parse_events(data[:cut]))
     return cut
-
-
-def read_events_text(data: bytes) -> list[dict[str, Any]]:
-    out = []
-    for line in data.decode("utf-8", "replace").splitlines():
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if isinstance(rec, dict) and "kind" in rec and "t" in rec:
-            out.append(rec)
-    return out
 
 
 def run_end_text(rec: dict[str, Any]) -> str:
@@ -97,7 +86,7 @@ class RunSource:
             return
         cut = chunk.rfind(b"\n") + 1
         self._offset += cut
-        for rec in read_events_text(chunk[:cut]):
+        for rec in parse_events(chunk[:cut]):
             if rec["kind"] == "robot_killed" and rec.get("robot") in self.state.robots:
                 self.state.killed(rec["robot"], now)
             elif rec["kind"] == "run_end" and not self.ended and self._stopped is None:
