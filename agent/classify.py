@@ -49,6 +49,17 @@ def type_counts(mission: Mission, robots: Iterable[str]) -> dict[str, int]:
     return per_type
 
 
+def staffable_tasks(mission: Mission, beliefs: Beliefs, classifier: "Classifier") -> list[str]:
+    """Tasks open to the free robots right now: not achieved, not in execution, predecessors
+    achieved, executable, and the robots not busy could fill every role. The same for every
+    robot's choice, so a strategy computes it once per selection."""
+    busy = beliefs.busy_robots()
+    free = type_counts(mission, (r for r in beliefs.alive if r not in busy))
+    return [t for t, s in beliefs.tasks.items() if not s.achieved and not beliefs.in_execution(t)
+            and beliefs.deps_done(s.task) and classifier.executable(t)
+            and can_fill_types(mission, s.task, free)]
+
+
 def can_fill_types(mission: Mission, task: Task, per_type: dict[str, int]) -> bool:
     """`can_fill` for a team given as robots per type."""
     need = sum(r.count for r in task.roles)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from missions.roles import first_role
 
 from ..beliefs import OpenAuction
-from ..classify import can_fill_types, type_counts
+from ..classify import staffable_tasks
 from ..coalition import robot_sort_key
 from ..costs import reach_time
 from ..strategy import BidDecision, Selection, Strategy
@@ -57,14 +57,8 @@ class Greedy(Strategy):
         return best[1] if best else None
 
     def _staffable(self) -> list[str]:
-        """Active tasks (whoever could take them) that the free robots could staff right now:
-        the same for every robot's choice, so computed once per selection."""
-        b = self.view.beliefs
-        busy = b.busy_robots()
-        free = type_counts(self.view.mission, (r for r in b.alive if r not in busy))
-        return [t for t, s in b.tasks.items() if not s.achieved and not b.in_execution(t)
-                and b.deps_done(s.task) and self.view.classifier.executable(t)
-                and can_fill_types(self.view.mission, s.task, free)]
+        v = self.view
+        return staffable_tasks(v.mission, v.beliefs, v.classifier)
 
     def bid(self, auction: OpenAuction, now: float) -> BidDecision:
         v = self.view
