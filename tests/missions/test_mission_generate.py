@@ -8,7 +8,8 @@ from collections import Counter
 import pytest
 
 from missions.fleet import CLEARANCE
-from missions.generate import ALL_KINDS, arena_for, random_mission, warehouse_like
+from missions.generate import ALL_KINDS, arena_for, random_mission, survey_mission, \
+    warehouse_like
 from missions.summary import summarize
 from missions.validate import validate_mission
 
@@ -66,3 +67,33 @@ def test_warehouse_like() -> None:
     centre = m.arena.zone("centre").rect
     assert not any(centre.contains(*i.pos) for i in m.items)
     assert m == warehouse_like(25, 6, seed=9)
+
+
+def test_survey_mission_is_the_survey_scenario() -> None:
+    """SURVEY §3: 50 identical robots in three capability groups, five single-place subtasks
+    of 10 robots each (all robots converge), random starts; valid and seeded."""
+    m = survey_mission()
+    assert m == survey_mission() and m != survey_mission(seed=1)
+    assert validate_mission(m) == []
+    assert len(m.robots) == 50 and (m.arena.width, m.arena.height) == arena_for(50)
+    assert len({r.pose for r in m.robots}) == 50
+    assert [t.id for t in m.tasks] == ["t1", "t2", "t3", "t4", "t5"]
+    assert all(t.type == "dwell" and t.reqno == 10 and t.location and not t.deps
+               for t in m.tasks)
+    assert sum(t.reqno for t in m.tasks) == len(m.robots)
+    high, medium, low = (m.robot_types[g] for g in ("high", "medium", "low"))
+    assert 1.0 >= high.capabilities["work"] > medium.capabilities["work"] \
+        > low.capabilities["work"] >= 0.1
+    bodies = {(t.speed, t.force, t.radius, t.mass) for t in m.robot_types.values()}
+    assert len(bodies) == 1  # "robots are assumed to be identical"
+    assert set(Counter(r.type for r in m.robots)) == {"high", "medium", "low"}
+
+
+def test_survey_mission_sizes() -> None:
+    m = survey_mission(10, 2, seed=3)
+    assert len(m.robots) == 10 and [t.reqno for t in m.tasks] == [5, 5]
+    assert (m.arena.width, m.arena.height) == arena_for(10)
+    with pytest.raises(ValueError):
+        survey_mission(3, 4)
+    with pytest.raises(ValueError):
+        survey_mission(3, 0)
