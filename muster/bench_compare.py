@@ -18,8 +18,6 @@ What runs is planned and checked in `muster.bench_compare_plan`; the plot is dra
 
 from __future__ import annotations
 
-import json
-import statistics
 import time
 from pathlib import Path
 from typing import Any, Optional
@@ -34,6 +32,7 @@ from missions.psplib import parse_sm
 
 from .bench_compare_plan import MISSION_RUNS, SUITE_RUNS, Plan, builtin_strategies, make_plan
 from .bench_eta import expected_line, quality_minutes
+from .bench_output import mean, num, plot_path, plural, write_report
 from .bench_quality import BENCH_CONFIG, Instance, deviation_pct
 from .bench_runs import run_all
 from .errors import user_errors
@@ -85,10 +84,6 @@ def _last(row: dict) -> str:
     return f"{row['instance']} {row['strategy']} seed {row['seed']}: {made}"
 
 
-def _mean(values: list[float], digits: int = 4) -> float | None:
-    return round(statistics.fmean(values), digits) if values else None
-
-
 def aggregate(strategy: str, options: Any, rows: list[dict]) -> dict:
     """One strategy's result: rates and means over its runs (makespan and gap over the
     achieved ones: an unachieved run has no makespan)."""
@@ -96,9 +91,9 @@ def aggregate(strategy: str, options: Any, rows: list[dict]) -> dict:
     gaps = [r["deviation_pct"] for r in done if r["deviation_pct"] is not None]
     return {"strategy": strategy, "runs": len(rows),
             "achieved": round(len(done) / len(rows), 4) if rows else 0.0,
-            "makespan": _mean([r["makespan"] for r in done]), "gap_pct": _mean(gaps),
-            "path_length": _mean([r["path_length"] for r in rows], 3),
-            "messages_total": _mean([r["messages_total"] for r in rows], 2),
+            "makespan": mean([r["makespan"] for r in done]), "gap_pct": mean(gaps),
+            "path_length": mean([r["path_length"] for r in rows], 3),
+            "messages_total": mean([r["messages_total"] for r in rows], 2),
             "wall_seconds": round(sum(r["wall_seconds"] for r in rows), 3),
             "strategy_options": as_dict(strategy, options)}
 
@@ -120,8 +115,9 @@ def expected(plan: Plan) -> str:
     """How many runs, and how long the PSPLIB ones will take (muster.bench_eta; the TOML
     missions of the library take well under a second each and are not counted)."""
     n_cases, n_seeds, n_strats = len(plan.cases), len(plan.seeds), len(plan.strategies)
-    how = (f"{_n(n_cases * n_seeds * n_strats, 'run')}: {_n(n_strats, 'strateg', 'y', 'ies')}"
-           f" x {_n(n_seeds, 'seed')} x {_n(n_cases, 'mission')}, "
+    how = (f"{plural(n_cases * n_seeds * n_strats, 'run')}: "
+           f"{plural(n_strats, 'strateg', 'y', 'ies')}"
+           f" x {plural(n_seeds, 'seed')} x {plural(n_cases, 'mission')}, "
            + ("serial" if plan.jobs == 1 else f"{plan.jobs} workers"))
     sm = [c for c in plan.cases if c.path.endswith(".sm")]
     if not sm:
@@ -134,33 +130,17 @@ def expected(plan: Plan) -> str:
 def print_table(report: dict, console: Console) -> None:
     where = report.get("mission") or report.get("suite")
     t = Table(title=f"muster bench compare: {where}",
-              caption=f"{_n(report['runs_per_instance'], 'run')} per mission and strategy from "
-              f"seed {report['seed']}; makespan and gap: means over the achieved runs")
+              caption=f"{plural(report['runs_per_instance'], 'run')} per mission and strategy "
+              f"from seed {report['seed']}; makespan and gap: means over the achieved runs")
     for col in ("strategy", "runs", "achieved", "makespan", "gap", "path m", "messages",
                 "wall s"):
         t.add_column(col, justify="left" if col == "strategy" else "right")
     for r in report["results"]:
         t.add_row(r["strategy"], str(r["runs"]), f"{r['achieved'] * 100:.0f} %",
-                  _num(r["makespan"], "{:.2f}"), _num(r["gap_pct"], "{:.2f} %"),
-                  _num(r["path_length"], "{:.1f}"), _num(r["messages_total"], "{:.0f}"),
+                  num(r["makespan"], "{:.2f}"), num(r["gap_pct"], "{:.2f} %"),
+                  num(r["path_length"], "{:.1f}"), num(r["messages_total"], "{:.0f}"),
                   f"{r['wall_seconds']:.1f}")
     console.print(t)
-
-
-def _n(count: int, stem: str, one: str = "", many: str = "s") -> str:
-    return f"{count} {stem}{one if count == 1 else many}"
-
-
-def _num(v: float | None, fmt: str) -> str:
-    return "-" if v is None else fmt.format(v)
-
-
-def plot_path(json_file: str | None, plot: str | None) -> Path | None:
-    """--plot FILE; else the JSON's path with .png; neither: no plot (nothing left in the cwd
-    unasked)."""
-    if plot:
-        return Path(plot)
-    return Path(json_file).with_suffix(".png") if json_file else None
 
 
 def register(bench_app: typer.Typer) -> None:
@@ -202,16 +182,10 @@ def register(bench_app: typer.Typer) -> None:
             console.print(expected(plan), markup=False, highlight=False, soft_wrap=True)
             report = compare(plan, console)
         print_table(report, console)
-        _write(report, json_file, plot_path(json_file, plot), console)
+        write_report(report, json_file, plot_path(json_file, plot), console, _draw)
 
 
-def _write(report: dict, json_file: str | None, png: Path | None, console: Console) -> None:
-    if png is not None:
-        from .bench_compare_plot import plot_compare  # (matplotlib: only when a plot is asked)
+def _draw(report: dict, png: Path) -> Path:
+    from .bench_compare_plot import plot_compare  # (matplotlib: only when a plot is asked)
 
-        report["plot"] = str(plot_compare(report, png))
-        console.print(f"wrote {png}")
-    if json_file:
-        Path(json_file).parent.mkdir(parents=True, exist_ok=True)
-        Path(json_file).write_text(json.dumps(report, indent=2), encoding="utf-8")
-        console.print(f"wrote {json_file}")
+    return plot_compare(report, png)
