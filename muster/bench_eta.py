@@ -8,6 +8,8 @@ Estimates scale measurements made on a 2-core machine (the one the figures in do
 - `bench scale` and `bench failover`: one `muster up` run at --speed 5 took about 1 min up to
   30 robots, 3 min at 50, 11 min at 100 (interpolated between, growing as the square of the
   fleet beyond 100); the sim time a run covers takes 5 / speed as long at another speed.
+- `bench survey`: one `muster sim` run of the 50-robot survey mission took 0.3 to 0.6 s
+  (dptss, alliance, market), growing about as the square of the fleet.
 
 They are rough by nature (a loaded machine is slower, a faster one quicker): the line is there
 so that nobody starts an 11-minute benchmark thinking it takes one.
@@ -50,6 +52,16 @@ def scale_minutes(sizes: list[int], speed: float) -> float:
 
 def failover_minutes(robots: int, runs: int, speed: float) -> float:
     return runs * up_run_minutes(robots, speed)
+
+
+SURVEY_RUN_S_50 = 0.6  # wall s of one muster sim run of the 50-robot survey mission
+
+
+def survey_minutes(runs: int, robots: int, jobs: int, cores: int | None = None) -> float:
+    """Wall minutes of `bench survey`: `runs` muster sim runs of `robots` robots."""
+    cores = cores or os.cpu_count() or 1
+    per = SURVEY_RUN_S_50 * (robots / 50.0) ** 2
+    return runs * per / max(1, min(jobs, cores)) / 60.0
 
 
 def about(minutes: float) -> str:
