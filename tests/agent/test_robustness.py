@@ -4,6 +4,7 @@ checker also demands that a mission the survivors can achieve is achieved)."""
 
 from __future__ import annotations
 
+import pytest
 from agent.strategies import BUILTIN
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -68,14 +69,14 @@ def test_invariants_hold_under_random_interleavings_and_deaths(sc):
 
 
 @st.composite
-def small_scenarios(draw):
+def small_scenarios(draw, strategy: str):
     seed = draw(st.integers(0, 10_000))
     mission = random_mission(draw(st.integers(3, 8)), draw(st.integers(3, 6)), seed=seed)
     robots = [r.id for r in mission.robots]
     kills = draw(st.lists(st.tuples(st.sampled_from(robots), st.floats(0.0, 30.0)),
                           max_size=1, unique_by=lambda k: k[0]))
     return mission, SimOptions(
-        strategy=draw(st.sampled_from(OTHERS)), seed=seed,
+        strategy=strategy, seed=seed,
         latency=(0.0, draw(st.sampled_from([0.0, 0.005, 0.05]))),
         duplicate=draw(st.sampled_from([0.0, 0.05])),
         reorder=draw(st.sampled_from([0.0, 0.05])),
@@ -83,11 +84,13 @@ def small_scenarios(draw):
         kills=tuple(kills), max_time=3000.0, config=CFG)
 
 
+@pytest.mark.parametrize("strategy", OTHERS)
 @settings(max_examples=12, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
-@given(sc=small_scenarios())
-def test_every_other_strategy_keeps_the_invariants_under_interleavings_and_deaths(sc):
-    mission, opts = sc
+@given(data=st.data())
+def test_every_other_strategy_keeps_the_invariants_under_interleavings_and_deaths(strategy,
+                                                                                  data):
+    mission, opts = data.draw(small_scenarios(strategy))
     result = simulate(mission, opts)
     what = (f"{mission.id} strategy={opts.strategy} seed={opts.seed} latency={opts.latency} "
             f"dup={opts.duplicate} reorder={opts.reorder} noise={opts.duration_noise} "
