@@ -40,6 +40,7 @@ Table I cost (agent.costs.task_cost), the cheapest fill the roles.
 
 from __future__ import annotations
 
+import math
 import random
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -119,9 +120,20 @@ def _dist(inp: SwarmInput, x: Point, s: int, d_min: float) -> float:
 
 def score(inp: SwarmInput, j: int, x: Point, d_min: float) -> float:
     """Eq. (9): S_j(x) = sum over the open tasks s of c_j,s / max(d(x, s), d_min)."""
-    if inp.zero_travel:
-        return sum(inp.c[j]) / d_min
-    return sum(c / max(distance(x, t), d_min) for c, t in zip(inp.c[j], inp.targets) if c)
+    return _score(_terms(inp, j), x, d_min, inp.zero_travel)
+
+
+def _terms(inp: SwarmInput, j: int) -> tuple[tuple[float, float, float], ...]:
+    """(c_j,s, x_s, y_s) of the tasks particle j scores (c_j,s > 0): eq. (9)'s terms."""
+    return tuple((c, t[0], t[1]) for c, t in zip(inp.c[j], inp.targets) if c > 0.0)
+
+
+def _score(terms: tuple[tuple[float, float, float], ...], x: Point, d_min: float,
+           zero_travel: bool) -> float:
+    if zero_travel:
+        return sum(t[0] for t in terms) / d_min
+    px, py = x
+    return sum(c / max(math.hypot(px - tx, py - ty), d_min) for c, tx, ty in terms)
 
 
 def clamp(x: Point, size: Point) -> Point:
@@ -133,8 +145,10 @@ def velocity(v: Point, x: Point, p: Point, g: Point, r1: float, r2: float,
              o: PsoOptions, size: Point) -> Point:
     """§3.3: v(t+1) = w v(t) + c1 r1 (p(t) - x(t)) + c2 r2 (g(t) - x(t)), clamped to
     +-the arena's size per component (v_max: the survey gives none)."""
-    out = [o.w * v[k] + o.c1 * r1 * (p[k] - x[k]) + o.c2 * r2 * (g[k] - x[k]) for k in (0, 1)]
-    return (min(max(out[0], -size[0]), size[0]), min(max(out[1], -size[1]), size[1]))
+    a, b = o.c1 * r1, o.c2 * r2
+    vx = o.w * v[0] + a * (p[0] - x[0]) + b * (g[0] - x[0])
+    vy = o.w * v[1] + a * (p[1] - x[1]) + b * (g[1] - x[1])
+    return (min(max(vx, -size[0]), size[0]), min(max(vy, -size[1]), size[1]))
 
 
 def source(inp: SwarmInput, seed: int) -> random.Random:
@@ -146,11 +160,12 @@ def source(inp: SwarmInput, seed: int) -> random.Random:
 def run_swarm(inp: SwarmInput, o: PsoOptions) -> Swarm:
     """Eqs. (8)-(11) and the velocity/position update, `o.iterations` times."""
     rng = source(inp, o.seed)
-    n, size = len(inp.robots), inp.size
+    n, size, zt = len(inp.robots), inp.size, inp.zero_travel
+    terms = [_terms(inp, j) for j in range(n)]
     xs = [clamp(x, size) for x in inp.starts]  # eq. (8): the robots' own positions
     vs = [(rng.uniform(-size[0], size[0]), rng.uniform(-size[1], size[1])) for _ in range(n)]
     best = list(xs)
-    best_s = [score(inp, j, xs[j], o.d_min) for j in range(n)]
+    best_s = [_score(terms[j], xs[j], o.d_min, zt) for j in range(n)]
     gj = _argmax(best_s)
     g, g_s = best[gj], best_s[gj]
     for _ in range(o.iterations):
@@ -158,7 +173,7 @@ def run_swarm(inp: SwarmInput, o: PsoOptions) -> Swarm:
             r1, r2 = rng.random(), rng.random()
             vs[j] = velocity(vs[j], xs[j], best[j], g, r1, r2, o, size)
             xs[j] = clamp((xs[j][0] + vs[j][0], xs[j][1] + vs[j][1]), size)
-            s = score(inp, j, xs[j], o.d_min)
+            s = _score(terms[j], xs[j], o.d_min, zt)
             if s > best_s[j]:  # eq. (10): the best position this particle has had
                 best[j], best_s[j] = xs[j], s
         gj = _argmax(best_s)  # eq. (11), over the whole swarm, once per iteration
@@ -168,7 +183,7 @@ def run_swarm(inp: SwarmInput, o: PsoOptions) -> Swarm:
 
 
 def _argmax(values: list[float]) -> int:
-    return max(range(len(values)), key=lambda j: (values[j], -j))
+    return max(range(len(values)), key=values.__getitem__)  # (max keeps the first of equals)
 
 
 # ------------------------------------------------------------------------ muster's inputs
