@@ -44,6 +44,7 @@ import math
 import random
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import cached_property
 
 from missions.model import Mission, Point, Task, distance
 from missions.roles import first_role
@@ -56,8 +57,11 @@ from ..strategy import BidDecision, Selection, Strategy
 from . import StrategySpec
 from .acquiescence import as_now
 
-MEMO_SIZE = 32  # swarms kept per robot (one per distinct belief state; a few suffice)
 PLACE_DIGITS = 3  # positions rounded to the mm: the memo key, and what the swarm starts from
+# Swarms kept, shared by the cores of one process (`muster sim` runs fifty robots that each
+# compute the same swarm): a swarm is a pure function of its input and options
+MEMO_SIZE = 256
+MEMO: OrderedDict[tuple, "Swarm"] = OrderedDict()
 
 
 @dataclass(frozen=True)
@@ -99,8 +103,15 @@ class Swarm:
 
     def choice(self, robot: str) -> str | None:
         """The open task `robot` fills maximising c_j,s / d(p_j, s) (ties: lower task id)."""
+        return self.choices[robot]
+
+    @cached_property
+    def choices(self) -> dict[str, str | None]:
+        """Every particle's choice, worked out once (the lead rule asks for all of them)."""
+        return {r: self._choose(j) for j, r in enumerate(self.inp.robots)}
+
+    def _choose(self, j: int) -> str | None:
         inp = self.inp
-        j = inp.robots.index(robot)
         best: tuple[float, str] | None = None
         for s, tid in enumerate(inp.tasks):
             if inp.c[j][s] <= 0.0:
@@ -202,8 +213,8 @@ class Pso(Strategy):
 
     def __init__(self, view, options: PsoOptions | None = None):
         super().__init__(view, options or PsoOptions())
-        self.memo: OrderedDict[SwarmInput, Swarm] = OrderedDict()
         self.runs = 0  # swarms computed (the memo missed), for tests
+        self.caps: dict[tuple[str, str], float] = {}  # (robot type, task) -> c, eq. (4)
 
     def swarm_input(self) -> SwarmInput | None:
         """The swarm over the free alive robots this robot believes in, and the open tasks."""
@@ -215,21 +226,31 @@ class Pso(Strategy):
         if not tasks:
             return None
         objs = [as_now(b, b.tasks[t].task) for t in tasks]
-        c = tuple(tuple(0.0 if r in b.tasks[t].penalized else capability(m, r, task)
-                        for t, task in zip(tasks, objs)) for r in free)
+        c = tuple(tuple(0.0 if r in b.tasks[t].penalized else self._capability(r, t)
+                        for t in tasks) for r in free)
         return SwarmInput(
             robots=tuple(free), starts=tuple(_round(b.peers[r].anchor) for r in free),
             tasks=tuple(tasks), targets=tuple(_round(m.task_start(t)) for t in objs), c=c,
             size=(m.arena.width, m.arena.height), zero_travel=m.zero_travel)
 
+    def _capability(self, robot: str, tid: str) -> float:
+        """c_j,s depends on the robot's type only: computed once per type and task."""
+        m = self.view.mission
+        key = (m.robot_by_id[robot].type, tid)
+        got = self.caps.get(key)
+        if got is None:
+            got = self.caps[key] = capability(m, robot, m.task_by_id[tid])
+        return got
+
     def swarm(self, inp: SwarmInput) -> Swarm:
         """The swarm for `inp`, memoised (a bounded dict: the oldest entry goes first)."""
-        got = self.memo.get(inp)
+        key = (inp, self.options)
+        got = MEMO.get(key)
         if got is None:
-            got = self.memo[inp] = run_swarm(inp, self.options)
+            got = MEMO[key] = run_swarm(inp, self.options)
             self.runs += 1
-            while len(self.memo) > MEMO_SIZE:
-                self.memo.popitem(last=False)
+            while len(MEMO) > MEMO_SIZE:
+                MEMO.popitem(last=False)
         return got
 
     def select(self, now: float) -> Selection | None:

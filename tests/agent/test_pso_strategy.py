@@ -225,9 +225,12 @@ def test_the_memo_is_bounded_and_answers_repeated_inputs():
     strat, sw = swarm_of(survey_mission())
     runs = strat.runs
     assert strat.swarm(strat.swarm_input()) is sw and strat.runs == runs
+    # another core of the same process (another instance) finds the swarm computed already
+    peer = pso.Pso(strat.view, strat.options)
+    assert peer.swarm(peer.swarm_input()) is sw and peer.runs == 0
     for k in range(pso.MEMO_SIZE + 5):
         strat.swarm(SwarmInput(**{**HAND.__dict__, "starts": ((k, 0.0), (4.0, 0.0))}))
-    assert len(strat.memo) == pso.MEMO_SIZE
+    assert len(pso.MEMO) == pso.MEMO_SIZE
     assert strat.runs == runs + pso.MEMO_SIZE + 5
 
 
