@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 from dataclasses import replace
@@ -11,6 +12,8 @@ from .errors import MissionError, Problem
 from .model import Arena, Mission, Point, Rect, Robot
 
 CLEARANCE = 0.5  # m kept between a start pose and obstacles, boxes and items
+GAP = 0.1  # m between the bodies of two robots drawn at random starts
+DRAWS_PER_ROBOT = 2000  # tries before an arena is declared too crowded for random starts
 
 
 def spread_poses(arena: Arena, n: int, region: Rect | None = None,
@@ -159,3 +162,66 @@ def with_fleet_size(mission: Mission, n: int) -> Mission:
         raise MissionError([Problem(p.file, p.where, f"with --robots {n}: {p.message}")
                             for p in problems])
     return resized
+
+
+def random_poses(arena: Arena, n: int, seed: int, radius: float = 0.25,
+                 avoid: Sequence[Point] = (), keep_out: Sequence[Rect] = ()
+                 ) -> list[tuple[float, float, float]]:
+    """`n` poses (theta 0) drawn uniformly over the arena from `seed`: each robot's body
+    inside the walls, CLEARANCE from obstacles and from the `avoid` points (objects), outside
+    the `keep_out` rects (target zones: a robot parked there would start on the delivery
+    spot), and no two robots closer than two radii and a GAP (overlapping bodies).
+
+    The draw depends only on the arguments. Raises ValueError when `n` robots do not fit
+    (DRAWS_PER_ROBOT rejected draws in a row).
+    """
+    rng = random.Random(seed)
+    near = _ByX(avoid)
+    apart = 2.0 * radius + GAP
+    out: list[tuple[float, float, float]] = []
+    misses = 0
+    while len(out) < n:
+        p = (round(rng.uniform(radius, arena.width - radius), 3),
+             round(rng.uniform(radius, arena.height - radius), 3))
+        if _free(p, arena, near, keep_out, radius) and all(
+                math.hypot(p[0] - q[0], p[1] - q[1]) >= apart for q in out):
+            out.append((p[0], p[1], 0.0))
+            misses = 0
+            continue
+        misses += 1
+        if misses >= DRAWS_PER_ROBOT:
+            raise ValueError(f"{n} robots do not fit at random starts in the "
+                             f"{arena.width:g} x {arena.height:g} m arena ({len(out)} placed)")
+    return out
+
+
+def _free(p: Point, arena: Arena, near: _ByX, keep_out: Sequence[Rect], radius: float) -> bool:
+    if _blocked(p, arena, near):
+        return False
+    return not any(r.xmin - radius <= p[0] <= r.xmax + radius
+                   and r.ymin - radius <= p[1] <= r.ymax + radius for r in keep_out)
+
+
+def target_zones(mission: Mission) -> list[Rect]:
+    """The zones some task delivers to (push, carry and board targets)."""
+    zones = {z.id: z.rect for z in mission.arena.zones}
+    return [zones[t.target] for t in mission.tasks if t.target in zones]
+
+
+def with_random_starts(mission: Mission, n: int, seed: int) -> Mission:
+    """`mission` with `n` robots as `--robots N` sizes its fleet (types in proportion), each
+    at a random start drawn from `seed` over the whole arena (`random_poses`, clear of its
+    obstacles, objects and target zones); everything else, items included, as it was.
+
+    Raises MissionError as `with_fleet_size` does, and when the robots do not fit.
+    """
+    resized = with_fleet_size(mission, n)
+    radius = max(mission.robot_types[r.type].radius for r in resized.robots)
+    try:
+        poses = random_poses(mission.arena, n, seed, radius, object_positions(mission),
+                             target_zones(mission))
+    except ValueError as exc:
+        raise MissionError([Problem(mission.source or mission.id, "--robots", str(exc))]) from None
+    robots = tuple(replace(r, pose=pose) for r, pose in zip(resized.robots, poses))
+    # (the start zone no longer says where the robots are: they start anywhere)
+    return replace(resized, robots=robots, start_zone="")
