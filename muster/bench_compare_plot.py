@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-_COLOURS = plt.get_cmap("tab10").colors
+COLOURS = plt.get_cmap("tab10").colors  # one per strategy, as the benches draw them
 
 
 def build_compare(report: dict) -> Figure:
@@ -46,7 +46,7 @@ def _bars(ax: Axes, names: list[str], values: list[float | None], labels: list[s
     # A strategy with no value (nothing achieved) keeps its place at zero height: its label
     # says why, rather than the bar silently missing.
     heights = [0.0 if v is None else v for v in values]
-    bars = ax.bar(names, heights, color=[_COLOURS[i % len(_COLOURS)] for i in range(len(names))])
+    bars = ax.bar(names, heights, color=[COLOURS[i % len(COLOURS)] for i in range(len(names))])
     for bar, value, label in zip(bars, values, labels):
         ax.annotate(label if value is not None else "none achieved",
                     (bar.get_x() + bar.get_width() / 2, bar.get_height()),
@@ -68,9 +68,14 @@ def _num(v: float | None) -> str:
 
 def plot_compare(report: dict, path: str | Path) -> Path:
     """Write the report's plot as a PNG at `path` (its directory made); the path."""
+    return save_png(build_compare(report), path)
+
+
+def save_png(fig: Figure, path: str | Path) -> Path:
+    """Write `fig` as a PNG at `path` (its directory made) and close it (pyplot keeps every
+    open figure otherwise); the path."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = build_compare(report)
     try:
         fig.savefig(out, dpi=110)
     finally:

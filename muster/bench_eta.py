@@ -11,6 +11,11 @@ Estimates scale measurements made on a 2-core machine (the one the figures in do
 - `bench survey`: one `muster sim` run of the 50-robot survey mission took 0.3 to 0.6 s
   (dptss, alliance, market), growing about as the square of the fleet.
 
+
+- `bench team-size`: one `muster sim` run of a pick-up/delivery mission took about
+  0.05 s + 0.7 ms per task and robot (20 tasks: 0.1 s with 2 robots, 0.36 s with 30; 80 tasks:
+  0.64 s with 12, 1.8 s with 30); runs that miss their goal can take far longer.
+
 They are rough by nature (a loaded machine is slower, a faster one quicker): the line is there
 so that nobody starts an 11-minute benchmark thinking it takes one.
 """
@@ -23,6 +28,8 @@ QUALITY_CPU_S_J30 = 2.75  # CPU s per j30 instance, over the whole suite
 QUALITY_GROWTH = 1.1  # cost per instance ~ (activities / 30) ** this
 UP_RUN_MIN = ((10, 1.0), (30, 1.0), (50, 3.0), (100, 11.0))  # robots -> wall min at speed 5
 UP_RUN_SPEED = 5.0
+SIM_RUN_S = 0.05  # wall s of one bench team-size run, fixed part ...
+SIM_RUN_S_PER_TASK_ROBOT = 0.0007  # ... and per task and robot
 
 
 def quality_minutes(instances: int, activities: int, jobs: int,
@@ -62,6 +69,15 @@ def survey_minutes(runs: int, robots: int, jobs: int, cores: int | None = None) 
     cores = cores or os.cpu_count() or 1
     per = SURVEY_RUN_S_50 * (robots / 50.0) ** 2
     return runs * per / max(1, min(jobs, cores)) / 60.0
+
+
+def team_size_minutes(sizes: list[int], runs_per_size: int, tasks: int, jobs: int,
+                      cores: int | None = None) -> float:
+    """Wall minutes of `bench team-size`: `runs_per_size` sim runs of `tasks` tasks at each
+    team size."""
+    cores = cores or os.cpu_count() or 1
+    cpu = sum(runs_per_size * (SIM_RUN_S + SIM_RUN_S_PER_TASK_ROBOT * tasks * n) for n in sizes)
+    return cpu / max(1, min(jobs, cores)) / 60.0
 
 
 def about(minutes: float) -> str:

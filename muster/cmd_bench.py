@@ -21,5 +21,6 @@ def register(app: typer.Typer) -> None:
     from . import bench_rtt; bench_rtt.register(bench_app)  # noqa: E702
     from . import bench_scale; bench_scale.register(bench_app)  # noqa: E702
     from . import bench_survey; bench_survey.register(bench_app)  # noqa: E702
+    from . import bench_team_size; bench_team_size.register(bench_app)  # noqa: E702
     from . import bench_world; bench_world.register(bench_app)  # noqa: E702
     app.add_typer(bench_app, name="bench")
