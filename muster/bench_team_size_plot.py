@@ -47,7 +47,9 @@ def _line(ax: Axes, results: list[dict], key: str, name: str, colour: tuple) -> 
 def _axes(ax: Axes, title: str) -> None:
     ax.set_title(title, fontsize=8)
     ax.set_xlabel("robots", fontsize=8)
-    ax.set_ylim(bottom=0)
+    # From zero (Fig. 1's "varies little" is seen against the whole height), with room above
+    # the highest error bar's cap, which the autoscaled top cuts through.
+    ax.set_ylim(0, ax.get_ylim()[1] * 1.06)
     ax.tick_params(labelsize=7)
     ax.grid(lw=0.3, alpha=0.5)
 
