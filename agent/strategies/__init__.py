@@ -30,6 +30,7 @@ BUILTIN: dict[str, str] = {
     "alliance": "agent.strategies.alliance",
     "market": "agent.strategies.market",
     "cbba": "agent.strategies.cbba",
+    "qlearn": "agent.strategies.qlearn",
 }
 
 
