@@ -18,12 +18,13 @@ every robot that runs it on the same inputs learns the same tables.
 from __future__ import annotations
 
 import random
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ..coalition import robot_sort_key
 
-Table = dict[tuple[str, str], float]  # Q(s, a): (state, action) -> value; absent = 0
+# Q(s, a) as state -> action -> value; absent = 0 (a learner never acts from most states)
+Table = dict[str, dict[str, float]]
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,8 @@ class Params:
 def greedy_action(q: Table, s: str, actions: Sequence[str]) -> str:
     """argmax_a Q(s, a); `actions` are in tie order (§3: "selecting based on their
     proximity"), and max keeps the first of equals."""
-    return max(actions, key=lambda a: q.get((s, a), 0.0))
+    row = q.get(s)
+    return max(actions, key=lambda a: row.get(a, 0.0)) if row else actions[0]
 
 
 def epsilon_greedy(q: Table, s: str, actions: Sequence[str], epsilon: float,
@@ -59,16 +61,18 @@ def epsilon_greedy(q: Table, s: str, actions: Sequence[str], epsilon: float,
     every time, whatever the outcome, so that one learner's choice does not shift the
     stream of the next."""
     explore = rng.random() < epsilon
-    pick = rng.randrange(len(actions))
+    pick = int(rng.random() * len(actions))
     return actions[pick] if explore else greedy_action(q, s, actions)
 
 
-def q_update(q: Table, s: str, a: str, r: float, s2: str, next_actions: Sequence[str],
+def q_update(q: Table, s: str, a: str, r: float, s2: str, next_actions: Iterable[str],
              alpha: float, gamma: float) -> float:
     """Eq. (12), in place; returns the new Q(s, a). max over no action is 0 (a last task)."""
-    future = max((q.get((s2, b), 0.0) for b in next_actions), default=0.0)
-    old = q.get((s, a), 0.0)
-    q[(s, a)] = new = old + alpha * (r + gamma * future - old)
+    row2 = q.get(s2)
+    future = max((row2.get(b, 0.0) for b in next_actions), default=0.0) if row2 else 0.0
+    row = q.setdefault(s, {})
+    old = row.get(a, 0.0)
+    row[a] = new = old + alpha * (r + gamma * future - old)
     return new
 
 
@@ -81,6 +85,9 @@ def rewards(choices: Mapping[str, str], merit: Mapping[tuple[str, str], float],
         by_task.setdefault(a, []).append(robot)
     out: dict[str, float] = {}
     for a, robots in by_task.items():
+        if len(robots) <= need[a]:  # (no crowding: no ranking needed)
+            out.update((r, merit[(r, a)]) for r in robots)
+            continue
         ranked = sorted(robots, key=lambda r: (-merit[(r, a)], robot_sort_key(r)))
         for n, r in enumerate(ranked):
             out[r] = merit[(r, a)] if n < need[a] else crowding
@@ -100,7 +107,7 @@ def learn(learners: Sequence[Learner], need: Mapping[str, int], params: Params,
         got = rewards(choices, merit, need, params.crowding)
         for j in learners:
             a = choices[j.robot]
-            rest = [b for b in j.actions if b != a]  # from a's place: the other open tasks
+            rest = (b for b in j.actions if b != a)  # from a's place: the other open tasks
             q_update(tables[j.robot], j.place, a, got[j.robot], a, rest, params.alpha,
                      params.gamma)
     return tables
