@@ -17,7 +17,7 @@ believes in (itself among them) as independent learners, on
 - actions: the open tasks (agent.classify.staffable_tasks) it can fill a role of and was not
   penalised for, nearest first, then by task id (the ties of eq. (1)'s argmax, §3: proximity);
 - reward: c / max(d, min_distance), c the robot type's rating of the role's capabilities (the
-  survey's c_r,s, eq. (4), here from the mission), d from its anchor (the end of its last task,
+  survey's c_r,s, eq. (4), here from the mission; 1 for a role that needs none), d from its anchor (the end of its last task,
   where every robot agrees it is) to the task's start, for the k_a best of those that chose a
   task a needing k_a robots; `crowding` for the others.
 The random source is shared, not View.rng: seeded from the option `seed` and the learning's
@@ -39,7 +39,7 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 
-from missions.model import Point, Task, distance
+from missions.model import Point, RobotType, Task, distance
 from missions.roles import first_role
 
 from ..beliefs import OpenAuction
@@ -91,6 +91,12 @@ def learned_choices(learners: tuple[Learner, ...], need: tuple[tuple[str, int], 
     return got
 
 
+def capability(rt: RobotType, caps: tuple[str, ...]) -> float:
+    """c_r,s: the type's rating of the role's abilities (HETERO's u); a role that needs no
+    ability is 1, every robot fully able (the survey's c is never 0 for a robot that can)."""
+    return rt.rating(caps) if caps else 1.0
+
+
 class Qlearn(Strategy):
     name = "qlearn"
 
@@ -121,7 +127,7 @@ class Qlearn(Strategy):
             if role < 0 or robot in b.tasks[t].penalized:
                 continue
             d = distance(pos, v.mission.task_start(as_now(b, task)))
-            c = rt.rating(task.roles[role].caps)
+            c = capability(rt, task.roles[role].caps)
             scored.append((round(d, 9), t, c / max(d, self.options.min_distance)))
         scored.sort()
         return Learner(robot, place, tuple(t for _, t, _ in scored),
