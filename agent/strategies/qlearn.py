@@ -17,9 +17,9 @@ believes in (itself among them) as independent learners, on
 - actions: the open tasks (agent.classify.staffable_tasks) it can fill a role of and was not
   penalised for, nearest first, then by task id (the ties of eq. (1)'s argmax, §3: proximity);
 - reward: c / max(d, min_distance), c the robot type's rating of the role's capabilities (the
-  survey's c_r,s, eq. (4), here from the mission; 1 for a role that needs none), d from its anchor (the end of its last task,
-  where every robot agrees it is) to the task's start, for the k_a best of those that chose a
-  task a needing k_a robots; `crowding` for the others.
+  survey's c_r,s, eq. (4), here from the mission; 1 for a role that needs none), d from its
+  anchor (the end of its last task, where every robot agrees it is) to the task's start, for
+  the k_a best of those that chose a task a needing k_a robots; `crowding` for the others.
 The random source is shared, not View.rng: seeded from the option `seed` and the learning's
 inputs (the free robots, the open tasks), never from the time, and the tables start at zero at
 every decision. The result is a pure function of the beliefs, so robots that believe the same

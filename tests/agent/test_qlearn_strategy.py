@@ -137,6 +137,15 @@ def test_options_are_the_registry_s():
     assert strategies.to_pairs(spec, opts) == ["episodes=100", "epsilon=0.1", "seed=3"]
 
 
+def test_every_option_is_in_docs_core_md():
+    import dataclasses
+    from pathlib import Path
+    text = (Path(__file__).parents[2] / "docs/core.md").read_text(encoding="utf-8")
+    row = next(line for line in text.splitlines() if line.startswith("| `qlearn` |"))
+    for f in dataclasses.fields(QlearnOptions):
+        assert f"`{f.name}` ({f.default}" in row, f.name
+
+
 def test_every_robot_computes_the_same_choices_and_one_leads_each_chosen_task():
     mission = load_mission(ROOT / "missions/heavy-boxes.toml")
     sim = Simulation(mission, SimOptions(strategy="qlearn", seed=1, config=FAST,
