@@ -31,6 +31,7 @@ BUILTIN: dict[str, str] = {
     "market": "agent.strategies.market",
     "cbba": "agent.strategies.cbba",
     "pso": "agent.strategies.pso",
+    "qlearn": "agent.strategies.qlearn",
 }
 
 
