@@ -21,6 +21,10 @@ SWITCH_PENALTY = 2.0  # seconds: a new assignment must beat the current one by t
 # seconds added to a robot's cost for a task it failed (overran its time limit, or gave it up
 # stalled): the others get it first, and it still can when nobody else can.
 FAILURE_PENALTY = 1e3
+# The same for a strategy that ranks by a merit (higher is better: pso's and qlearn's
+# capability over distance): a task it failed keeps this fraction of its merit, below every
+# other task's and never 0.
+FAILURE_MERIT = 1e-6
 
 
 def travel_time(mission: Mission, rtype: RobotType, a: Point, b: Point) -> float:

@@ -12,7 +12,7 @@ from missions.roles import first_role
 from ..beliefs import OpenAuction
 from ..classify import staffable_tasks
 from ..coalition import robot_sort_key
-from ..costs import reach_time
+from ..costs import FAILURE_PENALTY, reach_time
 from ..strategy import BidDecision, Selection, Strategy
 from . import StrategySpec
 
@@ -38,8 +38,14 @@ class Greedy(Strategy):
             for r in same))
 
     def _reach(self, robot: str, pos, task, now: float) -> float:
+        return round(self._cost(robot, pos, task, now), 9)
+
+    def _cost(self, robot: str, pos, task, now: float) -> float:
+        """Its reach time, plus the failure penalty for a task it failed: the others first,
+        and still it when nobody else can do the task."""
         rt = self.view.mission.robot_type(robot)
-        return round(reach_time(self.view.mission, rt, pos, now, now, task), 9)
+        late = FAILURE_PENALTY if robot in self.view.beliefs.tasks[task.id].penalized else 0.0
+        return reach_time(self.view.mission, rt, pos, now, now, task) + late
 
     def _choice(self, robot: str, pos, now: float, staffable: list[str]) -> str | None:
         """The task of `staffable` that `robot` can reach soonest (ties: lower task id)."""
@@ -48,10 +54,9 @@ class Greedy(Strategy):
         best: tuple[float, str] | None = None
         for tid in staffable:
             task = v.beliefs.tasks[tid].task
-            if robot in v.beliefs.tasks[tid].penalized or \
-                    not any(rt.has_all(r.caps) for r in task.roles):
+            if not any(rt.has_all(r.caps) for r in task.roles):
                 continue
-            c = reach_time(v.mission, rt, pos, now, now, task)
+            c = self._cost(robot, pos, task, now)
             if best is None or (c, tid) < best:
                 best = (c, tid)
         return best[1] if best else None
@@ -70,8 +75,7 @@ class Greedy(Strategy):
         role = first_role(v.mission, v.me, auction.roles)
         if role < 0:
             return BidDecision(reason="unsuitable")
-        rt = v.mission.robot_type(v.me)
-        return BidDecision(role, reach_time(v.mission, rt, v.body.pos, now, now, task))
+        return BidDecision(role, self._cost(v.me, v.body.pos, task, now))
 
 
 SPEC = StrategySpec(

@@ -22,8 +22,9 @@ muster's reading. At a decision, a free robot runs the swarm over the free alive
 believes in (itself included), one particle per robot: x_j(0) its agreed place
 (`PeerView.anchor`, which every robot shares: dptss's lesson), v_j(0) drawn per component in
 [-arena size, +arena size]. S_j(x) = sum over the open tasks s of c_j,s / max(d(x, s), d_min),
-c_j,s the rating its type has for the caps of the first role of s it fills (0 if none, or if it
-was penalised for s; 1 for a role asking no capability: any robot does it fully). Positions are
+c_j,s the rating its type has for the caps of the first role of s it fills (0 if none; 1 for a
+role asking no capability: any robot does it fully; times FAILURE_MERIT if it was penalised for
+s: others first, and it still when nobody else can). Positions are
 clamped to the arena, velocities to +-arena size (the usual v_max). In a zero-travel mission
 every d is d_min. The swarm's random source is `random.Random` seeded from the option `seed`
 and the swarm's inputs (never the robot, never the time), so every robot with the same beliefs
@@ -52,7 +53,7 @@ from missions.roles import first_role
 from ..beliefs import OpenAuction
 from ..classify import staffable_tasks
 from ..coalition import robot_sort_key
-from ..costs import FAILURE_PENALTY, task_cost
+from ..costs import FAILURE_MERIT, FAILURE_PENALTY, task_cost
 from ..strategy import BidDecision, Selection, Strategy
 from . import StrategySpec
 from .acquiescence import as_now
@@ -226,8 +227,8 @@ class Pso(Strategy):
         if not tasks:
             return None
         objs = [as_now(b, b.tasks[t].task) for t in tasks]
-        c = tuple(tuple(0.0 if r in b.tasks[t].penalized else self._capability(r, t)
-                        for t in tasks) for r in free)
+        c = tuple(tuple(self._capability(r, t) * (FAILURE_MERIT if r in b.tasks[t].penalized
+                                                  else 1.0) for t in tasks) for r in free)
         return SwarmInput(
             robots=tuple(free), starts=tuple(_round(b.peers[r].anchor) for r in free),
             tasks=tuple(tasks), targets=tuple(_round(m.task_start(t)) for t in objs), c=c,

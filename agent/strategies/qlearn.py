@@ -14,8 +14,8 @@ muster's reading, decentralized but consistent (as dptss's robots compute the sa
 schedule): at a decision of a free robot, it runs the learning for every free alive robot it
 believes in (itself among them) as independent learners, on
 - state s: the robot's place, the task it stands at (the last it was seen achieving) or "start";
-- actions: the open tasks (agent.classify.staffable_tasks) it can fill a role of and was not
-  penalised for, nearest first, then by task id (the ties of eq. (1)'s argmax, §3: proximity);
+- actions: the open tasks (agent.classify.staffable_tasks) it can fill a role of (one it was
+  penalised for at FAILURE_MERIT of its merit: others first), nearest first, then by task id (the ties of eq. (1)'s argmax, §3: proximity);
 - reward: c / max(d, min_distance), c the robot type's rating of the role's capabilities (the
   survey's c_r,s, eq. (4), here from the mission; 1 for a role that needs none), d from its
   anchor (the end of its last task, where every robot agrees it is) to the task's start, for
@@ -45,7 +45,7 @@ from missions.roles import first_role
 from ..beliefs import OpenAuction
 from ..classify import staffable_tasks
 from ..coalition import robot_sort_key
-from ..costs import task_cost
+from ..costs import FAILURE_MERIT, task_cost
 from ..strategy import BidDecision, Selection, Strategy
 from . import StrategySpec
 from .acquiescence import as_now
@@ -115,7 +115,7 @@ class Qlearn(Strategy):
         return out
 
     def learner(self, robot: str, place: str, open_tasks: list[str]) -> Learner:
-        """Robot `robot`'s actions (the open tasks it can fill, not penalised for), nearest
+        """Robot `robot`'s actions (the open tasks it can fill; one it failed at FAILURE_MERIT), nearest
         first, and their merit c / max(d, d_min)."""
         v, b = self.view, self.view.beliefs
         rt = v.mission.robot_type(robot)
@@ -124,10 +124,12 @@ class Qlearn(Strategy):
         for t in open_tasks:
             task = b.tasks[t].task
             role = first_role(v.mission, robot, task.roles)
-            if role < 0 or robot in b.tasks[t].penalized:
+            if role < 0:
                 continue
             d = distance(pos, v.mission.task_start(as_now(b, task)))
             c = capability(rt, task.roles[role].caps)
+            if robot in b.tasks[t].penalized:  # it failed it: others first, it if nobody else
+                c *= FAILURE_MERIT
             scored.append((round(d, 9), t, c / max(d, self.options.min_distance)))
         scored.sort()
         return Learner(robot, place, tuple(t for _, t, _ in scored),

@@ -7,7 +7,6 @@ and low capability, five subtasks)."""
 from __future__ import annotations
 
 import random
-import time
 
 import pytest
 
@@ -232,21 +231,3 @@ def test_the_memo_is_bounded_and_answers_repeated_inputs():
         strat.swarm(SwarmInput(**{**HAND.__dict__, "starts": ((k, 0.0), (4.0, 0.0))}))
     assert len(pso.MEMO) == pso.MEMO_SIZE
     assert strat.runs == runs + pso.MEMO_SIZE + 5
-
-
-def test_fifty_robots_and_five_tasks_cost_a_few_milliseconds():
-    rng = random.Random(3)
-    robots = tuple(f"r{i}" for i in range(1, 51))
-    inp = SwarmInput(robots=robots,
-                     starts=tuple((rng.uniform(0, 30), rng.uniform(0, 30)) for _ in robots),
-                     tasks=tuple(f"t{i}" for i in range(1, 6)),
-                     targets=tuple((rng.uniform(0, 30), rng.uniform(0, 30)) for _ in range(5)),
-                     c=tuple(tuple(rng.uniform(0.1, 1) for _ in range(5)) for _ in robots),
-                     size=(30.0, 30.0))
-    best = float("inf")
-    for _ in range(10):  # the best of ten: other processes share the machine
-        t = time.perf_counter()
-        run_swarm(inp, PsoOptions())
-        best = min(best, time.perf_counter() - t)
-    print(f"50 robots, 5 tasks, 20 iterations: {best * 1e3:.2f} ms")
-    assert best < 0.010

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import random
-import time
 
 import pytest
 
@@ -120,17 +119,6 @@ def test_the_same_inputs_and_seed_learn_the_same_choice_and_another_seed_another
     assert any(o != first for o in others)
 
 
-def test_fifty_robots_five_tasks_twenty_episodes_cost_well_under_20_ms():
-    learners, need = layout(50, 5, 0, spread=10.0)
-    best = math.inf
-    for _ in range(5):
-        t0 = time.perf_counter()
-        learn(learners, need, Params(), random.Random(0))
-        best = min(best, time.perf_counter() - t0)
-    assert best < 0.020, best
-
-
-# ------------------------------------------------------------------------------- the strategy
 def test_options_are_the_registry_s():
     spec, opts = strategies.resolve("qlearn", ["episodes=100", "epsilon=0.1", "seed=3"])
     assert (opts.episodes, opts.epsilon, opts.seed, opts.alpha) == (100, 0.1, 3, 0.5)

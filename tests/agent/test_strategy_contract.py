@@ -8,13 +8,17 @@ from __future__ import annotations
 import pytest
 
 from agent import strategies
+from agent.core import DecisionCore
+from agent.events import Start, Tick
 from agent.strategy import CoreConfig
 from missions.generate import random_mission
 from missions.loader import load_mission
 from missions.psplib import parse_sm, suite_dir, to_mission
 from monitor.invariants import check
 from muster.sim.engine import SimOptions, Simulation, simulate
+from protocol.messages import Award
 from tests.agent import polite_strategy, toy_strategy  # noqa: F401 (register "polite", "first")
+from tests.agent.agent_kit import QUIET, bodies, dwell_mission, task
 from tests.monitor.statekit import ROOT
 
 FAST = CoreConfig(status_period=0.0, status_on_change=False)
@@ -139,3 +143,17 @@ def test_a_core_drops_another_strategys_messages_and_a_body_that_does_not_unpack
     assert core.rejected_extensions == 1
     out = core.handle(PeerMessage(1.0, "r2", feed[0]))
     assert not [a for a in out if isinstance(getattr(a, "body", None), Extension)]
+
+
+@pytest.mark.parametrize("strategy", strategies.names())
+def test_a_robot_penalised_for_a_task_nobody_else_can_do_takes_it_again(strategy):
+    """The failure penalty puts the others first; it must not leave a task nobody else can do
+    undone for ever (a stall the watchdog gave up on, and the robot is the last able one)."""
+    m = dwell_mission(task("t1", "x", 1, 2), fleet="a = 1")
+    core = DecisionCore(m, "r1", strategy, QUIET)
+    core.b.penalize("t1", ["r1"])
+    out = core.handle(Start(0.0))
+    for t in range(1, 30):
+        out += core.handle(Tick(float(t)))
+    awards = [a.task for a in bodies(out, Award)]  # (polite gives its first task up once)
+    assert awards and set(awards) == {"t1"}
