@@ -124,18 +124,18 @@ def print_tables(report: dict, console: Console) -> None:
                   num(r["distance_m"], "{:.1f}"), num(r["convergence_s"], "{:.1f}"),
                   num(r["makespan"], "{:.1f}"), f"{r['wall_seconds']:.1f}")
     console.print(t)
-    # Ranks down, strategies across: five strategies fit 80 columns, ten ranks would not.
+    # Ranks down, strategies across: five strategies fit 80 columns unwrapped, ten ranks would not.
     results = report["results"]
     fig = Table(title="Fig. 12: the chosen robots, nearest start (R1) to farthest",
-                caption="distance m / convergence s, means over the runs; start: to the "
+                caption="distance m/convergence s, means over the runs; start: to the "
                 "nearest subtask")
     for col in ("robot", "start m", *(r["strategy"] for r in results)):
-        fig.add_column(col, justify="left" if col == "robot" else "right")
+        fig.add_column(col, justify="left" if col == "robot" else "right", no_wrap=True)
     ranks = max((len(r["robots"]) for r in results), default=0)
     for k in range(ranks):
         at = [r["robots"][k] for r in results]
         fig.add_row(f"R{k + 1}", num(at[0]["start_m"], "{:.1f}"),
-                    *(f"{num(a['distance_m'], '{:.1f}')} / {num(a['convergence_s'], '{:.1f}')}"
+                    *(f"{num(a['distance_m'], '{:.1f}')}/{num(a['convergence_s'], '{:.1f}')}"
                       for a in at))
     console.print(fig)
 
