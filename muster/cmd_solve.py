@@ -1,0 +1,98 @@
+"""`muster solve MISSION`: the centralized optimum of a mission (OR-Tools CP-SAT,
+`muster.solve_model`), the reference a decentralized strategy's makespan is measured against.
+
+ortools is optional (the `solve` extra): without it the command says how to install it, exit 2.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import EXIT_NOT_ACHIEVED, UsageError, user_errors
+from .inputs import load_any
+
+DEFAULT_SECONDS = 30.0
+DEFAULT_WORKERS = 2  # (this machine has 2 cores, and other work runs on it)
+INSTALL = "pip install 'muster[solve]' (or pip install ortools)"
+
+
+def require_ortools() -> None:
+    if importlib.util.find_spec("ortools") is None:
+        raise UsageError(f"muster solve needs OR-Tools, which is not installed: {INSTALL}")
+
+
+def check_flags(path: str, seconds: float, workers: int) -> None:
+    if not Path(path).is_file():
+        raise UsageError(f"{path}: no such file")
+    if not seconds > 0:
+        raise UsageError(f"--seconds {seconds:g}: expected a positive time limit in seconds")
+    if workers < 1:
+        raise UsageError(f"--workers {workers}: expected at least 1")
+
+
+def solve_file(path: str, seconds: float, workers: int) -> dict[str, Any]:
+    """The report of one solve (the JSON's keys); UsageError for bad input or a mission the
+    model does not cover."""
+    check_flags(path, seconds, workers)
+    require_ortools()
+    from .solve_model import Unsolvable, solve  # (ortools: only once it is known to be there)
+
+    mission = load_any(path)
+    try:
+        sol = solve(mission, seconds, workers)
+    except Unsolvable as exc:
+        raise UsageError(f"{path}: {exc}") from None
+    return {"mission": mission.id, "makespan": sol.makespan, "status": sol.status,
+            "bound": sol.bound, "wall_seconds": sol.wall_seconds,
+            "schedule": [{"task": s.task, "start": s.start, "end": s.end,
+                          "robots": list(s.robots)} for s in sol.schedule]}
+
+
+def print_report(report: dict[str, Any], console: Console) -> None:
+    console.print(f"status {report['status']}, makespan {report['makespan']:g} s, "
+                  f"bound {report['bound']:g} s, wall {report['wall_seconds']:.2f} s",
+                  markup=False, highlight=False)
+    t = Table(title=f"muster solve: {report['mission']}")
+    for col in ("task", "start", "end", "robots"):
+        t.add_column(col, justify="left" if col in ("task", "robots") else "right")
+    for s in report["schedule"]:
+        t.add_row(s["task"], f"{s['start']:.2f}", f"{s['end']:.2f}", " ".join(s["robots"]))
+    console.print(t)
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("solve")
+    def solve_cmd(
+        mission: str = typer.Argument(..., help="Mission file (.toml) or PSPLIB instance (.sm)."),
+        seconds: float = typer.Option(DEFAULT_SECONDS, "--seconds", help="Solver time limit "
+                                      "in wall seconds; past it the best schedule found is "
+                                      "reported as feasible, with the proven bound."),
+        json_file: Optional[str] = typer.Option(None, "--json", help="Write makespan, status, "
+                                                "bound, wall_seconds and the schedule here."),
+        workers: int = typer.Option(DEFAULT_WORKERS, "--workers", help="CP-SAT search "
+                                    "threads."),
+    ) -> None:
+        """Compute a makespan-optimal centralized schedule with OR-Tools CP-SAT (status
+        optimal, or feasible at the time limit; exit 1 when infeasible or nothing found).
+
+        Times in ticks of 0.01 s, rounded up. Recharge tasks are refused (battery levels are
+        not modelled). Example: muster solve missions/smoke.toml --seconds 10 --json s.json
+        """
+        console = Console()
+        with user_errors():
+            report = solve_file(mission, seconds, workers)
+        if report["status"] not in ("optimal", "feasible"):
+            why = ("the constraints admit no schedule" if report["status"] == "infeasible"
+                   else f"no schedule found within {seconds:g} s")
+            typer.echo(f"muster solve: {report['status']}: {why}", err=True)
+            raise typer.Exit(EXIT_NOT_ACHIEVED)
+        print_report(report, console)
+        if json_file:
+            Path(json_file).write_text(json.dumps(report, indent=2) + "\n")
