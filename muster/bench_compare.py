@@ -4,7 +4,8 @@ mission or on every mission of a suite.
 Every strategy runs the same missions with the same seeds; per strategy the report gives the
 share of runs achieved, the mean makespan of the achieved ones, the mean deviation from the
 optimum where one is known (PSPLIB instances with a table beside their directory, found and
-read as `bench quality` finds and reads it), the mean distance driven and messages sent per
+read as `bench quality` finds and reads it; with `--solve-seconds T`, `muster solve`'s makespan
+for a TOML mission, `muster.bench_compare_solve`), the mean distance driven and messages sent per
 run, and the wall time the strategy's runs took.
 
 PSPLIB instances run as `bench quality` runs them (zero travel, heartbeat statuses off:
@@ -106,6 +107,7 @@ def compare(plan: Plan, console: Console) -> dict:
                for name, opts in plan.strategies]
     return {**plan.target, "instances": [c.name for c in plan.cases],
             "runs_per_instance": len(plan.seeds), "seed": plan.seeds[0], "jobs": plan.jobs,
+            "references": plan.references,
             "wall_seconds": round(time.perf_counter() - t0, 2), "results": results,
             "per_run": rows}
 
@@ -169,6 +171,11 @@ def register(bench_app: typer.Typer) -> None:
                                                     "with a table per strategy (\\[dptss] "
                                                     "initial_passes = 100); defaults "
                                                     "otherwise."),
+        solve_seconds: float = typer.Option(0.0, "--solve-seconds", help="Solve each TOML "
+                                            "mission once with muster solve (CP-SAT, this "
+                                            "time limit) and measure gap_pct against its "
+                                            "makespan; 0 (default): off. PSPLIB instances "
+                                            "keep their published optimum."),
     ) -> None:
         """Run several strategies on the same missions and seeds in muster sim and compare
         achieved rate, makespan, gap to the optimum, distance, messages and wall time.
@@ -178,7 +185,7 @@ def register(bench_app: typer.Typer) -> None:
         console = Console(stderr=False)
         with user_errors():
             plan = make_plan(mission, suite, strategies, runs, seed, limit, jobs,
-                             strategy_opts)
+                             strategy_opts, solve_seconds)
             console.print(expected(plan), markup=False, highlight=False, soft_wrap=True)
             report = compare(plan, console)
         print_table(report, console)

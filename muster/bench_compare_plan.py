@@ -5,12 +5,13 @@ options, the seeds. Every flag is checked here, before anything runs (exit 2 nam
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from missions.psplib import load_optimum_table, suite_dir
 
+from .bench_compare_solve import check_solve_seconds, with_references
 from .bench_quality import Instance, find_optimum_table, natural_key
 from .errors import UsageError
 from .inputs import load_any
@@ -29,6 +30,8 @@ class Plan:
     strategies: list[tuple[str, Any]]  # (name, options object)
     seeds: list[int]
     jobs: int = 1  # worker processes
+    # instance -> what its gap is measured against (muster.bench_compare_solve.reference)
+    references: dict[str, dict] = field(default_factory=dict)
 
 
 def builtin_strategies() -> list[str]:
@@ -114,8 +117,9 @@ def suite_cases(suite: str, limit: int | None) -> tuple[Path, list[Instance]]:
 
 def make_plan(mission: str | None, suite: str | None, strategies: str | None,
               runs: int | None, seed: int, limit: int | None, jobs: int,
-              opts_file: str | None) -> Plan:
-    """Every flag checked (exit 2 naming the wrong one) before anything runs."""
+              opts_file: str | None, solve_seconds: float = 0.0) -> Plan:
+    """Every flag checked (exit 2 naming the wrong one) before anything runs; with
+    `solve_seconds` > 0, each TOML mission's reference makespan solved once."""
     if (mission is None) == (suite is None):
         raise UsageError("give one of --mission FILE or --suite DIR")
     if runs is not None and runs < 1:
@@ -126,6 +130,7 @@ def make_plan(mission: str | None, suite: str | None, strategies: str | None,
         raise UsageError(f"--limit {limit}: expected at least 1")
     if jobs < 1:
         raise UsageError(f"--jobs {jobs}: expected at least 1")
+    check_solve_seconds(solve_seconds)
     chosen = resolve_all(parse_strategies(strategies), opts_file)
     if mission is not None:
         target, cases = {"mission": mission}, mission_cases(mission)
@@ -133,4 +138,5 @@ def make_plan(mission: str | None, suite: str | None, strategies: str | None,
     else:
         d, cases = suite_cases(str(suite), limit)
         target, k = {"suite": str(d)}, SUITE_RUNS if runs is None else runs
-    return Plan(target, cases, chosen, list(range(seed, seed + k)), jobs)
+    cases, refs = with_references(cases, solve_seconds)
+    return Plan(target, cases, chosen, list(range(seed, seed + k)), jobs, refs)

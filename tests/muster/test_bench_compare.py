@@ -170,3 +170,32 @@ def test_runs_in_worker_processes_give_the_report_of_a_serial_run(suite, tmp_pat
     strip = [[{k: v for k, v in r.items() if k != "wall_seconds"} for r in rep["per_run"]]
              for rep in reports]
     assert strip[0] == strip[1] and reports[1]["jobs"] == 2
+
+
+def test_solve_seconds_measures_a_toml_missions_gap_against_muster_solve(tmp_path):
+    out = tmp_path / "c.json"
+    code, text = compare("--mission", str(SMOKE), "--strategies", "greedy", "--runs", "1",
+                         "--solve-seconds", "10", "--json", str(out))
+    assert code == 0, text
+    rep = json.loads(out.read_text())
+    ref = rep["references"]["smoke"]
+    assert ref["kind"] == "solve" and ref["status"] == "optimal"
+    (run,) = rep["per_run"]
+    assert run["optimum"] == ref["makespan"]
+    assert rep["results"][0]["gap_pct"] == pytest.approx(
+        (run["makespan"] - ref["makespan"]) / ref["makespan"] * 100.0, abs=1e-3)
+    assert rep["results"][0]["gap_pct"] >= 0.0  # (no strategy beats the optimum)
+
+
+def test_solve_seconds_keeps_psplibs_optimum(suite, tmp_path):
+    out = tmp_path / "c.json"
+    code, text = compare("--suite", str(suite), "--strategies", "greedy", "--limit", "1",
+                         "--solve-seconds", "5", "--json", str(out))
+    assert code == 0, text
+    assert json.loads(out.read_text())["references"]["j301_1"] == {"kind": "psplib",
+                                                                  "makespan": 43.0}
+
+
+def test_negative_solve_seconds_exits_2_before_any_run():
+    code, text = compare("--mission", str(SMOKE), "--solve-seconds", "-1")
+    assert code == 2 and "--solve-seconds -1" in text
