@@ -431,7 +431,8 @@ def _list_schedule(table: _PlanTable, order: list[str], base: dict[str, _Slot],
 
 def _choose_members(table: _PlanTable, tid: str, free_at: dict[str, float],
                     pos: dict[str, Point]) -> list[tuple[str, float]] | None:
-    """Per role (scarcest first), the robots that can be at the task's start soonest."""
+    """Per role (scarcest first), the robots that can be at the task's start soonest (ties:
+    robot order)."""
     sx, sy = table.start[tid]
     penalized = table.penalized[tid]
     zero = table.zero
@@ -440,6 +441,24 @@ def _choose_members(table: _PlanTable, tid: str, free_at: dict[str, float],
     used: set[str] = set()
     chosen: list[tuple[str, float]] = []
     for count, able in table.roles[tid]:
+        if count == 1:  # most roles: the best one, without building and sorting every candidate
+            best = None
+            for r in able:
+                if r in used:
+                    continue
+                if zero:
+                    arrive = free_at[r] + 0.0
+                else:
+                    px, py = pos[r]
+                    arrive = free_at[r] + hypot(px - sx, py - sy) / speed[r]
+                rank = arrive + FAILURE_PENALTY if r in penalized else arrive
+                if best is None or rank < best[0] or (rank == best[0] and key[r] < best[1]):
+                    best = (rank, key[r], arrive, r)
+            if best is None:
+                return None
+            used.add(best[3])
+            chosen.append((best[3], best[2]))
+            continue
         cands = []
         for r in able:
             if r in used:

@@ -20,7 +20,10 @@ LISTENING = "AGENT_LISTENING"  # subscribed, token declared; waiting for the wor
 READY = "AGENT_READY"  # core started (peers' snapshots merged), answering snapshot queries
 DONE = "AGENT_DONE"
 # A directory: the agent's loop runs under cProfile and leaves <dir>/<robot>.prof at exit (to
-# find where an agent's CPU goes in a real run: its Python thread holds nearly all of it).
+# find where an agent's CPU goes in a real run: its Python thread holds nearly all of it). The
+# profile counts that thread's CPU time, not wall time: thirty agents on two cores spend most of
+# their wall time runnable but waiting for a core, which a wall-clock profile charges to
+# whatever function was preempted.
 PROFILE_ENV = "MUSTER_PROFILE_DIR"
 
 
@@ -124,10 +127,11 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
 
 def _run_profiled(rt, robot: str) -> None:
     import cProfile
+    import time
 
     out = Path(os.environ[PROFILE_ENV])
     out.mkdir(parents=True, exist_ok=True)
-    prof = cProfile.Profile()
+    prof = cProfile.Profile(time.thread_time)
     try:
         prof.runcall(rt.run)
     finally:
