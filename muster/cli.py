@@ -24,8 +24,8 @@ HELP = "Decentralized runtime for teams of heterogeneous robots (DPTSS over Zeno
 COMMANDS: dict[str, str] = {
     "up": "cmd_up", "watch": "cmd_watch", "status": "cmd_watch", "ps": "cmd_ps",
     "logs": "cmd_ps", "kill": "cmd_kill", "revive": "cmd_kill", "report": "cmd_report",
-    "sim": "cmd_sim", "mission": "cmd_mission", "bench": "cmd_bench", "router": "cmd_router",
-    "world": "cmd_world", "agent": "cmd_agent", "monitor": "cmd_monitor",
+    "sim": "cmd_sim", "mission": "cmd_mission", "bench": "cmd_bench", "deploy": "cmd_deploy",
+    "router": "cmd_router", "world": "cmd_world", "agent": "cmd_agent", "monitor": "cmd_monitor",
 }
 # The processes `muster up` starts; run by hand only to spread a run over hosts. Listed apart,
 # after what people type.

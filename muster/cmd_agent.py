@@ -15,6 +15,8 @@ from .errors import UsageError, user_errors
 from .inputs import check_strategy
 from .strategy_cli import opt_option, refused, strategy_option
 from .strategy_cli import resolve as resolve_strategy
+from .zenoh_access import (ZenohAccess, access, base_config, config_option, password_file_option,
+                           tls_ca_option, tls_cert_option, tls_key_option, user_option)
 
 LISTENING = "AGENT_LISTENING"  # subscribed, token declared; waiting for the world's clock
 READY = "AGENT_READY"  # core started (peers' snapshots merged), answering snapshot queries
@@ -27,8 +29,9 @@ PROFILE_ENV = "MUSTER_PROFILE_DIR"
 def agent(
     robot: str = typer.Option(..., "--id", help="This robot's id in the mission's fleet."),
     mission_file: Path = typer.Option(..., "--mission", "-m", help="Mission TOML file."),
-    connect: list[str] = typer.Option(
-        ..., "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
+    connect: Optional[list[str]] = typer.Option(
+        None, "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable; "
+                                      "or the connect endpoints of --config)."),
     strategy: str = strategy_option(),
     strategy_opt: list[str] = opt_option(),
     seed: int = typer.Option(0, "--seed", help="Seeds the strategy's random source (with "
@@ -45,6 +48,12 @@ def agent(
         0, "--nice", help="Lower this process's CPU priority by N (0-19) at start, so that "
                           "the router, world and monitor are not starved when many agents "
                           "share the cores (muster up passes its --agent-nice)."),
+    config: Optional[Path] = config_option(),
+    user: Optional[str] = user_option(),
+    password_file: Optional[Path] = password_file_option(),
+    tls_ca: Optional[Path] = tls_ca_option(),
+    tls_cert: Optional[Path] = tls_cert_option(),
+    tls_key: Optional[Path] = tls_key_option(),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Info logs; tracebacks."),
 ) -> None:
     """Run one robot: its decision core fed from the bus, its body driven through cmd/<id>.
@@ -66,14 +75,16 @@ def agent(
         run_agent(robot, mission_file, connect, strategy=name, options=options, seed=seed,
                   robots=robots,
                   world_timeout=world_timeout, log_file=log_file, journal=journal,
-                  verbose=verbose)
+                  verbose=verbose,
+                  access=access(config, user, password_file, tls_ca, tls_cert, tls_key))
 
 
 def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: str = "dptss",
               options: object = None, seed: int = 0,
               robots: int | None = None, world_timeout: float = 60.0,
               log_file: Path | None = None, journal: Path | None = None,
-              verbose: bool = False) -> None:
+              verbose: bool = False,
+              access: ZenohAccess = ZenohAccess()) -> None:
     """Load, connect, run until SIGTERM/SIGINT. Raises UsageError / MissionError."""
     from agent.core import DecisionCore
     from agent.journal import JournalWriter
@@ -94,7 +105,7 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
     with refused(strategy):
         core = DecisionCore(mission, robot, strategy, options=options, seed=seed)
     try:
-        bus = ZenohBus(robot, mission.id, connect)
+        bus = ZenohBus(robot, mission.id, connect or [], base=base_config(access))
     except BusError as exc:
         raise UsageError(str(exc)) from None
     writer = JournalWriter(journal) if journal is not None else None

@@ -10,19 +10,28 @@ from typing import Optional
 import typer
 
 from .errors import UsageError, user_errors
+from .zenoh_access import (ZenohAccess, access, base_config, config_option, password_file_option,
+                           tls_ca_option, tls_cert_option, tls_key_option, user_option)
 
 
 def monitor(
     mission_file: str = typer.Option(..., "--mission", "-m",
                                      help="Mission file (.toml or PSPLIB .sm)."),
-    connect: list[str] = typer.Option(
-        ..., "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
+    connect: Optional[list[str]] = typer.Option(
+        None, "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable; "
+                                      "or the connect endpoints of --config)."),
     run_dir: Path = typer.Option(..., "--run-dir", help="Run directory: events.jsonl is "
                                                         "appended there (a restart resumes it)."),
     robots: Optional[int] = typer.Option(None, "--robots", "-n",
                                          help="Resize the fleet to N robots (as muster up)."),
     strategy: str = typer.Option("", "--strategy", help="Strategy name for run_start."),
     seed: int = typer.Option(0, "--seed", help="Seed for run_start."),
+    config: Optional[Path] = config_option(),
+    user: Optional[str] = user_option(),
+    password_file: Optional[Path] = password_file_option(),
+    tls_ca: Optional[Path] = tls_ca_option(),
+    tls_cert: Optional[Path] = tls_cert_option(),
+    tls_key: Optional[Path] = tls_key_option(),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Info logs; tracebacks."),
 ) -> None:
     """Listen to a whole mission and write its event log; serves snapshot/monitor and mission.
@@ -34,12 +43,14 @@ def monitor(
     """
     with user_errors(verbose):
         run_monitor(mission_file, connect, run_dir, robots=robots, strategy=strategy, seed=seed,
-                    verbose=verbose)
+                    verbose=verbose,
+                    access=access(config, user, password_file, tls_ca, tls_cert, tls_key))
 
 
 def run_monitor(mission_file: str, connect: list[str], run_dir: Path, *,
                 robots: int | None = None, strategy: str = "", seed: int = 0,
-                verbose: bool = False) -> None:
+                verbose: bool = False,
+                access: ZenohAccess = ZenohAccess()) -> None:
     """Load, connect, run until SIGTERM/SIGINT. Raises UsageError / MissionError."""
     import logging
 
@@ -56,7 +67,7 @@ def run_monitor(mission_file: str, connect: list[str], run_dir: Path, *,
     if run_dir.exists() and not run_dir.is_dir():
         raise UsageError(f"--run-dir {run_dir}: not a directory")
     try:
-        bus = ZenohBus(MONITOR_NODE, mission.id, connect)
+        bus = ZenohBus(MONITOR_NODE, mission.id, connect or [], base=base_config(access))
     except BusError as exc:
         raise UsageError(str(exc)) from None
     rt = MonitorRuntime(mission, bus, run_dir, strategy=strategy, seed=seed)

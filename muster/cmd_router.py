@@ -5,11 +5,14 @@ from __future__ import annotations
 import os
 import signal
 import threading
+from pathlib import Path
 from typing import Optional
 
 import typer
 
 from .errors import UsageError, user_errors
+from .zenoh_access import (access, base_config, password_file_option, tls_ca_option,
+                           tls_cert_option, tls_key_option, user_option)
 
 CLOSE_GRACE = 5.0  # wall s a stopping router gives its session's close
 ALARM_AFTER = 8  # wall s (whole): then the kernel ends the process, GIL or not
@@ -34,15 +37,29 @@ def router(
         None, "--listen", "-l", help="Endpoint to listen on (repeatable). Default tcp/127.0.0.1:7447."),
     connect: Optional[list[str]] = typer.Option(
         None, "--connect", "-e", help="Another router to connect to (repeatable)."),
-    config: Optional[str] = typer.Option(
-        None, "--config", "-c", help="Zenoh JSON5 config file; --listen/--connect override it."),
+    config: Optional[Path] = typer.Option(
+        None, "--config", "-c", help="Zenoh JSON5 config file (e.g. from `muster deploy acl`); "
+                                     "--listen/--connect override its endpoints."),
+    user: Optional[str] = user_option(),
+    password_file: Optional[Path] = password_file_option(),
+    tls_ca: Optional[Path] = typer.Option(
+        None, "--tls-ca", help="PEM CA certificate: with --tls-cert, clients and other "
+                               "routers must present a certificate it signed (mutual TLS)."),
+    tls_cert: Optional[Path] = typer.Option(
+        None, "--tls-cert", help="PEM certificate this router presents on its tls/ "
+                                 "endpoints and its links to other routers (with --tls-key)."),
+    tls_key: Optional[Path] = tls_key_option(),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Zenoh info logs; tracebacks."),
 ) -> None:
     """Run a Zenoh router; prints `ROUTER_READY <endpoint> <zid>` once listening.
 
-    Stops cleanly (exit 0) on SIGTERM or Ctrl-C. Example:
+    --user/--password-file are the credentials it presents to the routers it connects to;
+    the users it accepts and its ACL come from --config (`muster deploy acl`). Stops cleanly
+    (exit 0) on SIGTERM or Ctrl-C. Examples:
 
         muster router --listen tcp/127.0.0.1:7447
+        muster router --config acl.json5 --listen tls/0.0.0.0:7447 \\
+            --tls-ca ca.pem --tls-cert router.pem --tls-key router.key
     """
     # Imported here so `muster --help` and other commands do not pay for zenoh.
     from protocol.router import RouterError, run_router
@@ -59,8 +76,11 @@ def router(
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, on_signal)
     with user_errors(verbose):
+        acc = access(config, user, password_file, tls_ca, tls_cert, tls_key)
+        base = base_config(acc, router=True)
         try:
-            run_router(listen or [], connect or [], config_file=config, verbose=verbose, stop=stop)
+            run_router(listen or [], connect or [], config_file=str(config) if config else None,
+                       base=base, verbose=verbose, stop=stop)
         except RouterError as exc:
             raise UsageError(str(exc)) from None
 

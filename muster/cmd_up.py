@@ -55,6 +55,10 @@ def up(
         5, "--agent-nice", help="Agents run this much below the router, world and monitor "
         "in CPU priority (0-19; 0 equal): with 30 agents on 2 cores the infrastructure they "
         "all depend on is served first (docs/runtime.md)."),
+    secure: bool = typer.Option(
+        False, "--secure", help="Per-process credentials (random passwords, 0600, in "
+        "<run>/secure/) and the mission's generated ACL on the run's router: each process "
+        "may put only under its own keys (deploy/README.md). Not with --router or --fault."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
     """Launch a mission locally: router, monitor, world and one agent process per robot.
@@ -78,7 +82,7 @@ def up(
                         kills=tuple(kill), timeout=timeout or None, router=router,
                         ready_timeout=ready_timeout, journal=journal,
                         stall_timeout=stall_timeout, faults=tuple(fault), listen=listen,
-                        agent_nice=agent_nice)
+                        agent_nice=agent_nice, secure=secure)
         outcome = Launcher(req).run()
     print_outcome(outcome)
     raise typer.Exit(outcome.exit_code)

@@ -10,6 +10,8 @@ from typing import Optional
 import typer
 
 from .errors import UsageError, user_errors
+from .zenoh_access import (ZenohAccess, access, base_config, config_option, password_file_option,
+                           tls_ca_option, tls_cert_option, tls_key_option, user_option)
 
 
 def parse_scales(items: list[str]) -> dict[str, float]:
@@ -29,8 +31,9 @@ def parse_scales(items: list[str]) -> dict[str, float]:
 
 def world(
     mission_file: Path = typer.Argument(..., help="Mission TOML file."),
-    connect: list[str] = typer.Option(
-        ..., "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)."),
+    connect: Optional[list[str]] = typer.Option(
+        None, "--connect", "-e", help="Router endpoint, e.g. tcp/127.0.0.1:7447 (repeatable; "
+                                      "or the connect endpoints of --config)."),
     speed: float = typer.Option(1.0, "--speed", help="Sim seconds per wall second."),
     seed: int = typer.Option(0, "--seed", help="Seed for every random choice of the world."),
     robots: Optional[int] = typer.Option(
@@ -41,6 +44,12 @@ def world(
     duration_scale: Optional[list[str]] = typer.Option(
         None, "--duration-scale",
         help="TASK=FACTOR: scale that dwell task's duration (repeatable)."),
+    config: Optional[Path] = config_option(),
+    user: Optional[str] = user_option(),
+    password_file: Optional[Path] = password_file_option(),
+    tls_ca: Optional[Path] = tls_ca_option(),
+    tls_cert: Optional[Path] = tls_cert_option(),
+    tls_key: Optional[Path] = tls_key_option(),
     verbose: bool = typer.Option(False, "--verbose", "-v",
                                  help="Log refused commands; tracebacks."),
 ) -> None:
@@ -58,12 +67,14 @@ def world(
             raise UsageError("--snapshot-every S needs S >= 0 and --out DIR")
         scales = parse_scales(duration_scale or [])
         run_world(mission_file, connect, speed=speed, seed=seed, robots=robots,
-                  snapshot_every=snapshot_every, out=out, duration_scale=scales, verbose=verbose)
+                  snapshot_every=snapshot_every, out=out, duration_scale=scales, verbose=verbose,
+                  access=access(config, user, password_file, tls_ca, tls_cert, tls_key))
 
 
 def run_world(mission_file: Path, connect: list[str], *, speed: float = 1.0, seed: int = 0,
               robots: int | None = None, snapshot_every: float = 0.0, out: Path | None = None,
-              duration_scale: dict[str, float] | None = None, verbose: bool = False) -> None:
+              duration_scale: dict[str, float] | None = None, verbose: bool = False,
+              access: ZenohAccess = ZenohAccess()) -> None:
     """Load the mission, connect, run until SIGTERM/SIGINT. Raises UsageError / MissionError."""
     import logging
 
@@ -89,7 +100,7 @@ def run_world(mission_file: Path, connect: list[str], *, speed: float = 1.0, see
         from world.render import FrameWriter
         frames = FrameWriter(mission, out)
     try:
-        bus = ZenohBus(WORLD_NODE, mission.id, connect)
+        bus = ZenohBus(WORLD_NODE, mission.id, connect or [], base=base_config(access))
     except BusError as exc:
         raise UsageError(str(exc)) from None
     rt = WorldRuntime(sim, bus, speed=speed, frame_every=snapshot_every, on_frame=frames)

@@ -40,11 +40,13 @@ from .run_kills import KillSchedule
 from .rundir import RunDir, RunTable
 from .disrupt import Disruptions
 from .faultplan import parse_faults
+from .secure_run import SecureRun
 from .stall import run_stall_bound
 from .strategy_cli import argv as strategy_argv
 from .strategy_cli import check_mission
 from .timeouts import DEFAULT_TIMEOUT
 from .watch import RunWatch
+from .zenoh_access import ZenohAccess, base_config
 
 log = logging.getLogger("muster.up")
 
@@ -75,6 +77,7 @@ class UpRequest:
     faults: tuple[str, ...] = ()  # --fault specs (muster.faultplan)
     listen: str | None = None  # the run's router also listens here, for outside tools
     agent_nice: int = 5  # agents' CPU priority below the router's, world's and monitor's
+    secure: bool = False  # per-process credentials and the mission's ACL (muster.secure_run)
 
 
 @dataclass
@@ -109,6 +112,8 @@ class Launcher:
             raise UsageError(f"--agent-nice must be within 0..19, got {req.agent_nice}")
         self.disrupt: Disruptions | None = None
         self.rd = RunDir.create(self.mission.id, req.run_dir)
+        self.secure = SecureRun(self.rd.path, self.mission.id,
+                                [r.id for r in self.mission.robots]) if req.secure else None
         self.kill_schedule = KillSchedule(self.kills, self.rd, self._say)
         self.children: dict[str, Child] = {}
         self.table: RunTable | None = None
@@ -146,6 +151,9 @@ class Launcher:
                     check_endpoint(endpoint)
                 except EndpointError as exc:
                     raise UsageError(f"{option}: {exc}") from None
+        if req.secure and (req.router is not None or req.faults):
+            raise UsageError("--secure starts its own router with the mission's ACL: not with "
+                             "--router, nor with --fault (its tools hold no credentials yet)")
         mission = load_any(req.mission, req.robots)
         check_mission(req.strategy, req.strategy_options, mission)
         return mission
@@ -203,7 +211,8 @@ class Launcher:
                               external_router=self.req.router is not None)
         self._record()
         try:
-            self.bus = ZenohBus(LAUNCHER_NODE, self.mission.id, endpoint)
+            self.bus = ZenohBus(LAUNCHER_NODE, self.mission.id, endpoint,
+                                base=base_config(self._access(LAUNCHER_NODE)))
         except BusError as exc:
             raise UsageError(str(exc)) from None
         self.watch = RunWatch(self.bus, self.mission)
@@ -212,21 +221,21 @@ class Launcher:
         self._spawn(MONITOR_NODE, "monitor", muster_argv(
             "monitor", "--mission", mission_file, "--connect", endpoint,
             "--run-dir", str(self.rd.path), "--strategy", self.req.strategy,
-            "--seed", str(self.req.seed)))
+            "--seed", str(self.req.seed), *self._access(MONITOR_NODE).argv()))
         self._wait_tokens([MONITOR_NODE])
         for r in self.mission.robots:
             self._spawn(r.id, "agent", muster_argv(
                 "agent", "--id", r.id, "--mission", mission_file, "--connect", endpoint,
                 *strategy_argv(self.req.strategy, self.req.strategy_options),
                 "--seed", str(self.req.seed), "--log", str(self.rd.log(r.id)), "-v",
-                "--nice", str(self.req.agent_nice),
+                "--nice", str(self.req.agent_nice), *self._access(r.id).argv(),
                 *(("--journal", str(self.rd.journal(r.id))) if self.req.journal else ())))
         self._wait_tokens([r.id for r in self.mission.robots])
         if self.interrupted:
             return
         self._spawn("world", "world", muster_argv(
             "world", mission_file, "--connect", endpoint, "--speed", f"{self.req.speed:g}",
-            "--seed", str(self.req.seed)))
+            "--seed", str(self.req.seed), *self._access("world").argv()))
         self._wait_tokens(["world"])
         self.wall_start = time.monotonic()
         self.started_wall = time.time()
@@ -240,6 +249,8 @@ class Launcher:
         for attempt in range(3):
             endpoint = free_endpoint()
             also = ("--listen", self.req.listen) if self.req.listen else ()
+            if self.secure is not None:
+                also += self.secure.router_argv()
             child = self._spawn("router", "router", muster_argv("router", "--listen", endpoint,
                                                                 *also), record=False)
             try:
@@ -257,6 +268,10 @@ class Launcher:
                 raise NotReady("interrupted while the router started")
             return match.group(1)
         raise AssertionError("unreachable")
+
+    def _access(self, node: str) -> ZenohAccess:
+        """How `node` connects: as itself in a secured run, plainly otherwise."""
+        return self.secure.access(node) if self.secure is not None else ZenohAccess()
 
     def _spawn(self, name: str, role: str, argv: tuple[str, ...], record: bool = True) -> Child:
         try:

@@ -55,6 +55,32 @@ _FAMILIES: dict[str, int] = {
     "ext": 2,  # 1.3: ext/<strategy>/<sender>, a strategy's own messages
 }
 
+# Who publishes each family. Robots, the world and the monitor publish only on keys that end with
+# their own id (ParsedKey.publisher); task/ and world/ are the world's alone; the operator's
+# tools (muster up's launcher, kill, revive) inject fault/<tool>. Liveliness tokens (alive/) and
+# queryable replies (snapshot/, mission) are published too. The router ACL (muster/acl.py) is
+# generated from this table, so a family without an entry here cannot be published in a secured
+# run (tests/muster/test_acl.py checks every family has one).
+ROBOT, WORLD, MONITOR, OPERATOR = "robot", "world", "monitor", "operator"
+PUBLISHERS: dict[str, tuple[str, ...]] = {
+    "alive": (ROBOT, WORLD, MONITOR), "status": (ROBOT,), "intent": (ROBOT,),
+    "auction": (ROBOT,), "bid": (ROBOT,), "award": (ROBOT,), "join": (ROBOT,),
+    "leave": (ROBOT,), "ext": (ROBOT,), "cmd": (ROBOT,), "task": (WORLD,), "world": (WORLD,),
+    "snapshot": (ROBOT, WORLD, MONITOR), "mission": (MONITOR,), "fault": (OPERATOR,),
+}
+
+
+def id_chunks(family: str) -> int:
+    """How many id chunks follow `family` in its keys (world/ keys have their own shapes)."""
+    if family not in _FAMILIES:
+        raise KeyError_(f"unknown key family {family!r}")
+    return _FAMILIES[family]
+
+
+def families() -> tuple[str, ...]:
+    """Every key family of the v1 key space."""
+    return tuple(_FAMILIES)
+
 
 @dataclass(frozen=True)
 class ParsedKey:

@@ -25,12 +25,13 @@ class RouterError(Exception):
 
 
 def open_router(listen: Sequence[str] = (), connect: Sequence[str] = (), *,
-                config_file: str | None = None) -> tuple[zenoh.Session, str]:
+                config_file: str | None = None,
+                base: zenoh.Config | None = None) -> tuple[zenoh.Session, str]:
     """Open a router session; returns it with the endpoint to announce (the first listen one).
 
     Raises RouterError with a sentence for people."""
     try:
-        config = router_config(listen, connect, config_file=config_file)
+        config = router_config(listen, connect, config_file=config_file, base=base)
     except EndpointError as exc:
         raise RouterError(str(exc)) from None
     except zenoh.ZError as exc:
@@ -54,17 +55,19 @@ def open_router(listen: Sequence[str] = (), connect: Sequence[str] = (), *,
 
 
 def run_router(listen: Sequence[str] = (), connect: Sequence[str] = (), *,
-               config_file: str | None = None, verbose: bool = False,
+               config_file: str | None = None, base: zenoh.Config | None = None,
+               verbose: bool = False,
                stop: threading.Event | None = None,
                announce: Callable[[str], None] | None = None) -> int:
     """Run a router until `stop` is set (the caller wires SIGTERM/SIGINT to it); returns 0.
 
     `announce` receives the readiness line (default: print to stdout and flush).
-    Raises RouterError when the router cannot start.
+    `base`: an already loaded config (credentials, TLS: muster/zenoh_access.py) used instead
+    of reading `config_file`. Raises RouterError when the router cannot start.
     """
     init_logging("info" if verbose else "error")
     stop = stop or threading.Event()
-    session, endpoint = open_router(listen, connect, config_file=config_file)
+    session, endpoint = open_router(listen, connect, config_file=config_file, base=base)
     try:
         line = f"{READY_PREFIX} {endpoint} {session.zid()}"
         (announce or (lambda text: print(text, flush=True)))(line)

@@ -67,13 +67,16 @@ class ZenohBus(Bus):
             from for that long, so a frozen process loses its token after ~0.95 x lease (a
             killed one at once, through the closed connection).
         connect_timeout_ms: how long to wait for a router before giving up.
+        base: a Zenoh config underneath muster's settings (credentials, TLS, a config file:
+            muster/zenoh_access.py); `connect` may then be empty if it names the router.
 
     Raises:
         BusError: no router reachable in time, or a bad endpoint.
     """
 
     def __init__(self, node: str, mission: str, connect: str | Iterable[str], *,
-                 lease_ms: int = DEFAULT_LEASE_MS, connect_timeout_ms: int = 5000) -> None:
+                 lease_ms: int = DEFAULT_LEASE_MS, connect_timeout_ms: int = 5000,
+                 base: zenoh.Config | None = None) -> None:
         self.node = check_id(node, "node id")
         self.keys = KeySpace(mission)
         self.stats = BusStats()
@@ -95,7 +98,7 @@ class ZenohBus(Bus):
         init_logging()
         try:
             config = client_config(connect, lease_ms=lease_ms,
-                                   connect_timeout_ms=connect_timeout_ms)
+                                   connect_timeout_ms=connect_timeout_ms, base=base)
             self._session = zenoh.open(config)
         except (ValueError, zenoh.ZError) as exc:
             raise BusError(f"node {node!r}: cannot connect to a router at {connect}: "

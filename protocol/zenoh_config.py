@@ -91,13 +91,18 @@ def make_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[str]
 
 
 def client_config(connect: str | Iterable[str], *, lease_ms: int = DEFAULT_LEASE_MS,
-                  connect_timeout_ms: int = 5000) -> zenoh.Config:
+                  connect_timeout_ms: int = 5000,
+                  base: zenoh.Config | None = None) -> zenoh.Config:
     """Config of a muster client: connects to the given router(s), never listens.
 
     `lease_ms` bounds how long a frozen process keeps its liveliness token (~0.95 x lease,
     docs/zenoh.md §3); reconnection after a router restart is retried every 100 ms up to 1 s.
+    `base` (a config file with credentials, TLS: muster/zenoh_access.py) is kept underneath;
+    its connect endpoints are used when `connect` names none.
     """
     endpoints = [connect] if isinstance(connect, str) else list(connect)
+    if not endpoints and base is not None:
+        endpoints = _endpoints_in_file(base, "connect/endpoints", "client")
     if not endpoints:
         raise EndpointError("no router endpoint to connect to")
     for ep in endpoints:
@@ -108,21 +113,22 @@ def client_config(connect: str | Iterable[str], *, lease_ms: int = DEFAULT_LEASE
         "connect/retry": {"period_init_ms": 100, "period_max_ms": 1000,
                           "period_increase_factor": 2},
         "transport/link/tx/lease": lease_ms,
-    })
+    }, base=base)
 
 
 def router_config(listen: Iterable[str] = (), connect: Iterable[str] = (), *,
-                  config_file: str | None = None,
+                  config_file: str | None = None, base: zenoh.Config | None = None,
                   lease_ms: int = ROUTER_LEASE_MS) -> zenoh.Config:
-    """Config of a muster router. A config file is the base; `listen`/`connect` given here
-    replace its endpoints. Without any listen endpoint the router listens on
-    DEFAULT_ROUTER_ENDPOINT (loopback only). Multicast scouting is always off."""
+    """Config of a muster router. A config file (or `base`, already loaded) is the base;
+    `listen`/`connect` given here replace its endpoints. Without any listen endpoint the router
+    listens on DEFAULT_ROUTER_ENDPOINT (loopback only). Multicast scouting is always off."""
     listen, connect = list(listen), list(connect)
     for ep in listen:
         check_endpoint(ep)
     for ep in connect:
         check_endpoint(ep)
-    base = zenoh.Config.from_file(config_file) if config_file else None
+    if base is None and config_file:
+        base = zenoh.Config.from_file(config_file)
     extra: dict[str, Any] = {}
     if base is not None:
         listen = listen or _endpoints_in_file(base, "listen/endpoints")
@@ -141,11 +147,11 @@ def _set_in_file(cfg: zenoh.Config, path: str) -> bool:
     return cfg.get_json(path) != zenoh.Config().get_json(path)
 
 
-def _endpoints_in_file(cfg: zenoh.Config, path: str) -> list[str]:
+def _endpoints_in_file(cfg: zenoh.Config, path: str, mode: str = "router") -> list[str]:
     # The built-in default is a per-mode map listening on all interfaces: never inherit it.
     if not _set_in_file(cfg, path):
         return []
     value = json.loads(cfg.get_json(path))
     if isinstance(value, dict):
-        value = value.get("router", [])
+        value = value.get(mode, [])
     return [str(v) for v in value]
