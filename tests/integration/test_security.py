@@ -94,15 +94,15 @@ class Sink:
                 and b.state == "achieved"}
 
 
-def impersonate(sink: Sink, endpoint: str, creds: ZenohAccess, as_node: str,
+def impersonate(sink: Sink, endpoint: str, creds: ZenohAccess, owner: str, as_node: str,
                 forged: list[m.Body]) -> None:
-    """Publish `forged` as `as_node` with `creds`, then a barrier on the credentials' own
+    """Publish `forged` as `as_node` with `owner`'s credentials `creds`, then a barrier on the credentials' own
     key signed `as_node`: the router lets the barrier through (its key is theirs) and the sink
     rejects it (sender mismatch). Messages of one session reach a subscriber in order, so once
     the barrier is counted every forged message that passed the router has arrived too."""
     before = sink.rejected()
     with bus(as_node, endpoint, creds) as b:
-        barrier_key = KEYS.bid("t_probe", creds.user)
+        barrier_key = KEYS.bid("t_probe", owner)
         assert b.wait_subscribers(barrier_key, "bid", timeout=5.0)
         for body in forged:
             b.wait_subscribers(b.keys.for_body(as_node, body), body.TYPE, timeout=1.0)
@@ -164,11 +164,11 @@ def test_generated_acl_refuses_impersonation_while_the_mission_runs(procs, tmp_p
                    "status of r1 (legitimate traffic)")
         # r1's credentials: a bid and a join as r2, a command to r2's body, a task event as
         # the world; and a token as r2.
-        impersonate(sink, endpoint, access["r1"], "r2", [
+        impersonate(sink, endpoint, access["r1"], "r1", "r2", [
             m.Bid(task="t1", auction_id=FORGED, role=0, cost=0.0),
             m.Join(task="t1", auction_id=FORGED, role=0, ready=True),
             m.Command(robot="r2", kind="stop", target=FORGED)])
-        impersonate(sink, endpoint, access["r1"], "world", [
+        impersonate(sink, endpoint, access["r1"], "r1", "world", [
             m.TaskEvent(task=TASKS[-1], state="achieved", progress=1.0, detail=FORGED)])
         assert sink.forged() == []  # the router dropped every one
         sink.until(lambda: sink.achieved() == set(TASKS), "every task achieved", timeout=120)
@@ -189,3 +189,50 @@ def test_up_secure_runs_the_mission_with_per_process_credentials(procs, tmp_path
         if p["role"] in ("agent", "world", "monitor"):
             argv = p["argv"]
             assert argv[argv.index("--user") + 1] == p["name"], argv
+
+
+def test_mutual_tls_with_certificate_names_as_acl_subjects(procs, tmp_path) -> None:
+    certs = tmp_path / "tls"
+    ca = make_ca(certs)
+    for name in ("router", "r1", "monitor"):
+        make_cert(certs, name)
+    make_ca(tmp_path / "rogue", "rogue-ca")
+    intruder_cert, intruder_key = make_cert(tmp_path / "rogue", "r1")  # right CN, wrong CA
+    port = free_port()
+    acl = tmp_path / "acl.json5"
+    gen = procs.python("-m", "muster", "deploy", "acl", SMOKE, "--tls-subjects", "--listen",
+                       f"tls/127.0.0.1:{port}", "--json", str(acl), name="deploy acl")
+    assert gen.wait(30) == 0, gen.output()
+    start_router(procs, "--config", str(acl), "--tls-ca", str(ca),
+                 "--tls-cert", str(certs / "router.pem"), "--tls-key", str(certs / "router.key"))
+    endpoint = f"tls/localhost:{port}"  # the name the router's certificate carries
+
+    def tls(name: str) -> ZenohAccess:
+        return ZenohAccess(tls_ca=ca, tls_cert=certs / f"{name}.pem",
+                           tls_key=certs / f"{name}.key")
+
+    for refused in (ZenohAccess(tls_cert=certs / "r1.pem", tls_key=certs / "r1.key"),  # no CA
+                    ZenohAccess(tls_ca=ca),  # no certificate of its own
+                    ZenohAccess(tls_ca=ca, tls_cert=intruder_cert, tls_key=intruder_key)):
+        with pytest.raises(BusError, match="cannot connect"):
+            bus("r1", endpoint, refused)
+    sink = Sink(bus("observer", endpoint, tls("monitor")))
+    try:
+        impersonate(sink, endpoint, tls("r1"), "r1", "r2", [
+            m.Bid(task="t1", auction_id=FORGED, role=0, cost=0.0)])
+        assert sink.forged() == []
+        # Another host's router over TLS (deploy/router-tls.json5), a client of it: its
+        # traffic crosses the router link (CN "router": the ACL's router subject).
+        local = f"tcp/127.0.0.1:{free_port()}"
+        cfg = deploy_config("router-tls.json5", tmp_path, {
+            "/etc/muster/tls/": f"{certs}/", "tls/host-a.example:7448": endpoint,
+            "tls/0.0.0.0:7448": f"tls/127.0.0.1:{free_port()}", "tcp/127.0.0.1:7447": local})
+        start_router(procs, "--config", str(cfg))
+        with ZenohBus("r1", "smoke", local) as far:
+            assert far.wait_subscribers(KEYS.status("r1"), "status", timeout=10.0)
+            far.publish(m.Status(robot="r1", x=0.0, y=0.0, theta=0.0, battery=1.0,
+                                 state="idle", strategy="dptss"))
+            sink.until(lambda: any(isinstance(b, m.Status) for _, b in sink.got),
+                       "the status from the other host")
+    finally:
+        sink.bus.close()
