@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # What is read by people or run from the repository root.
 TEXTS = sorted([*ROOT.glob("tests/**/*.py"), *ROOT.glob("docs/**/*.md"), ROOT / "README.md",
                 ROOT / "Makefile", ROOT / ".ci" / "run", ROOT / "pyproject.toml",
-                *ROOT.glob("deploy/*"), *ROOT.glob("data/**/README.md")])
+                *(p for p in ROOT.glob("deploy/**/*") if p.is_file()),
+                *ROOT.glob("data/**/README.md")])
 TEXTS.remove(Path(__file__).resolve())  # (its examples of ways out are meant to be caught)
 
 _LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")  # a markdown link, and its target
@@ -41,7 +42,8 @@ def escapes(file: Path, text: str) -> list[str]:
                 and not _inside(file.parent / target.split("#")[0]):
             found.append(f"link {target}")
     rest = _LINK.sub("", text)
-    base = file.parent if file.suffix == ".py" else ROOT  # commands run from the root
+    # Commands run from the root; Python and compose files resolve paths from their folder.
+    base = file.parent if file.suffix in (".py", ".yaml") else ROOT
     found += [f"path {p}" for p in _UP.findall(rest) if not _inside(base / p)]
     for m in _PARENTS.finditer(rest):
         up = len(m.group(1)) // len(".parent") + (int(m.group(2)) + 1 if m.group(2) else 0)
