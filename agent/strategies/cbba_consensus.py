@@ -30,6 +30,11 @@ default, where a row names no condition, is "leave"):
                    m                if s_km > s_im: update
                    NONE             leave
 
+The table is the paper's as published; it was checked entry by entry (all 17) against a public
+port of the authors' reference implementation, which agrees but for one detail of entry 12
+(sender m, receiver n): on s_kn > s_in it updates when s_km >= s_im, where the published table
+asks s_km > s_im and resets when s_im > s_km; here, as published, equal stamps leave.
+
 "y_kj > y_ij" is the sender's bid outbidding the receiver's; equal bids go to the lower robot
 (the paper breaks ties by agent index; here protocol.order's robot number). Time stamps
 (§IV-B): s_ik = the time of the message, s_im = max(s_im, s_km) for every other m, applied
