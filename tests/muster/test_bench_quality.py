@@ -118,10 +118,13 @@ def test_core_bench_measures_each_size_in_a_process_of_its_own(tmp_path):
 
 def test_core_bench_stops_a_size_at_its_time_limit_and_says_how_far_it_got(tmp_path):
     out = tmp_path / "core.json"
-    code, text = bench("core", "--robots", "100", "--time-limit", "8", "--json", str(out))
+    # 15 s: time for the child to import, build 300 tasks and take its first step even on a
+    # loaded machine (at 8 s a busy one stopped it before any progress line), far short of
+    # the run's minute
+    code, text = bench("core", "--robots", "100", "--time-limit", "15", "--json", str(out))
     assert code == 0, text
     [row] = json.loads(out.read_text())["results"]
-    assert not row["finished"] and row["wall_seconds"] < 30 and row["tasks"] == 300
+    assert not row["finished"] and row["wall_seconds"] < 40 and row["tasks"] == 300
     assert row["sim_time"] > 0 and row["events"] > 0  # from the child's last progress line
     assert "stopped at the time limit" in text and "Traceback" not in text
 
