@@ -8,8 +8,11 @@ source location.
 
 from __future__ import annotations
 
+import io
 import json
+import os
 import re
+import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -58,16 +61,43 @@ def check_endpoint(endpoint: str, *, allow_port_zero: bool = False) -> str:
     return endpoint
 
 
-def init_logging(level: str = "error") -> None:
+def init_logging(level: str = "warn") -> None:
     """Initialise zenoh's (Rust) logging once per process; RUST_LOG overrides `level`.
 
-    Zenoh logs to stdout (docs/zenoh.md §9); "error" keeps stdout usable for readiness lines.
-    Only the first call in a process has an effect, as in zenoh itself.
+    Zenoh can only log to file descriptor 1 (docs/zenoh.md §9), where a muster process prints
+    its readiness lines, `muster status --json` its JSON, and a refused handshake would add
+    zenoh's ERROR lines. So zenoh gets descriptor 1 pointed at stderr (a child of `muster up`
+    has both on its log file) and Python's sys.stdout moves to a copy of the real stdout
+    (`_stdout_apart`). Only the first call in a process has an effect, as in zenoh itself.
     """
     global _log_initialised
     if not _log_initialised:
         _log_initialised = True
+        _stdout_apart()
         zenoh.init_log_from_env_or(level)
+
+
+def _stdout_apart() -> None:
+    """Python's stdout on a new descriptor, descriptor 1 a copy of stderr (for zenoh's log).
+
+    Only a process's own untouched stdout is moved: under pytest or any capture (sys.stdout
+    replaced) nothing changes. Children that inherit descriptor 1 would write to stderr; every
+    muster child is started with its stdout given explicitly (muster/children.py)."""
+    out = sys.stdout
+    if out is None or out is not sys.__stdout__ or not isinstance(out, io.TextIOWrapper):
+        return
+    try:
+        if out.fileno() != 1:
+            return
+        out.flush()
+        kept = os.dup(1)  # (not inheritable: a child never gets it)
+        os.dup2(2, 1)
+    except (OSError, ValueError):
+        return  # no usable descriptors (closed, or not a file): leave them as they are
+    moved = os.fdopen(kept, "w", encoding=out.encoding, errors=out.errors,
+                      buffering=1 if out.line_buffering else -1)
+    moved.reconfigure(write_through=out.write_through)
+    sys.stdout = sys.__stdout__ = moved
 
 
 def make_config(mode: str, *, listen: Iterable[str] = (), connect: Iterable[str] = (),

@@ -127,15 +127,17 @@ def test_usrpwd_router_from_deploy_admits_only_known_users(procs, tmp_path) -> N
         bus("r1", endpoint, ZenohAccess(user="r1", password_file=tmp_path / "r2.password"))
     with bus("r1", endpoint, access["r1"]) as ok:
         assert ok.router_connected()
-    # The command says it in one line on stderr, exit 2 (zenoh's own log lines of the refused
-    # handshakes go to stdout, docs/zenoh.md §9).
+    # The command says it in one line on stderr, exit 2; zenoh's own log lines of the refused
+    # handshake go to stderr too, never to stdout (docs/zenoh.md §9).
     child = procs.python("-m", "muster", "monitor", "--mission", SMOKE, "--connect", endpoint,
                          "--run-dir", str(tmp_path / "run"), "--user", "monitor",
                          "--password-file", str(wrong), name="monitor")
     assert child.wait(30) == 2
-    errors = [line for line in child.stderr_lines if line.strip()]
+    errors = [line for line in child.stderr_lines if line.startswith("muster:")]
     assert len(errors) == 1 and errors[0].startswith("muster: error: node 'monitor': cannot "
-                                                     "connect"), errors
+                                                     "connect"), child.stderr_lines
+    assert any(" ERROR " in line for line in child.stderr_lines), child.stderr_lines
+    assert not [line for line in child.stdout_lines if line.strip()], child.stdout_lines
 
 
 def test_generated_acl_refuses_impersonation_while_the_mission_runs(procs, tmp_path) -> None:
