@@ -6,7 +6,9 @@ them), feed their own reducer (monitor.state) and seed it from `get snapshot/*` 
 Where to connect: --connect and --mission, or else the latest run directory under runs/ (or
 --run-dir): its pids.json, written by `muster up`, names the router endpoint (`router`) and the
 mission id (`mission`). The mission definition comes from the `mission` queryable (the monitor
-serves it), else from the run directory's mission.toml.
+serves it), else from the run directory's mission.toml. A secured run's router (`muster up
+--secure`) admits only known users: the view connects as the operator, with the password the
+run directory holds (muster.secure_run).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Optional
 import typer
 
 from .errors import UsageError, user_errors
+from .zenoh_access import ZenohAccess
 
 
 @dataclass(frozen=True)
@@ -30,24 +33,32 @@ class Target:
     endpoint: str
     mission: str
     run_dir: Path | None
+    access: ZenohAccess = ZenohAccess()  # the operator's credentials for a secured run
 
 
 def resolve_target(connect: str | None, mission: str | None,
                    run_dir: str | None = None, root: Path | None = None) -> Target:
     """--connect/--mission, completed from a run directory's pids.json (the latest under runs/
     unless --run-dir names one). UsageError when neither says enough, and when the endpoint
-    would come from a run that is over ("no active run in ...", read from its directory)."""
+    would come from a run that is over ("no active run in ...", read from its directory).
+    The run directory named by --run-dir, or the one whose router is reached, lends its
+    operator credentials when the run is secured."""
     from .active_run import active_run
     from .rundir import RUNS_ROOT, RunDir, latest_run
+    from .secure_run import operator_access
 
     if connect and mission:
-        return Target(connect, mission, Path(run_dir) if run_dir else None)
+        path = Path(run_dir) if run_dir else None
+        return Target(connect, mission, path, operator_access(path) if path else ZenohAccess())
     if connect is None:  # the run's own router: only while the run goes on
         rd, table = active_run(run_dir, root or RUNS_ROOT)
     else:
         rd = RunDir(Path(run_dir)) if run_dir else latest_run(root or RUNS_ROOT)
         table = rd.read_table()
-    return Target(connect or table.router, mission or table.mission, rd.path)
+    # The latest run's password is not offered to a router that is not that run's.
+    ours = connect is None or run_dir is not None or connect == table.router
+    return Target(connect or table.router, mission or table.mission, rd.path,
+                  operator_access(rd.path) if ours else ZenohAccess())
 
 
 # ms a watcher waits for a router that does not answer (Zenoh's default here is 5 s); one that
@@ -61,13 +72,14 @@ def open_bus(target: Target):
     from protocol.zenoh_bus import ZenohBus
 
     from .endpoint_probe import refused
+    from .zenoh_access import base_config
 
     if refused(target.endpoint):
         raise UsageError(f"nobody listens at {target.endpoint} (connection refused): is the "
                          "run up, and is that its router's endpoint?")
     try:
         return ZenohBus(f"watch-{os.getpid()}", target.mission, target.endpoint,
-                        connect_timeout_ms=WATCH_CONNECT_MS)
+                        connect_timeout_ms=WATCH_CONNECT_MS, base=base_config(target.access))
     except (BusError, ValueError) as exc:
         raise UsageError(str(exc)) from None
 

@@ -23,6 +23,8 @@ from .children import alive, signal_group, spawn_detached
 from .crash import crash_faults, revive_faults
 from .errors import UsageError
 from .rundir import ProcInfo, RunDir, RunTable, latest_run, revived
+from .secure_run import operator_access
+from .zenoh_access import base_config
 
 if TYPE_CHECKING:
     from protocol.zenoh_bus import ZenohBus
@@ -60,7 +62,7 @@ def kill(name: str, run_dir: str | Path | None = None) -> ProcInfo:
     wall = time.time()
     signal_group(t.info.pgid, signal.SIGKILL)
     if t.info.role == "agent":
-        with _bus(f"kill-{name}", t.table) as bus:
+        with _bus(f"kill-{name}", t) as bus:
             ws = _world_state(bus)
             _publish_faults(bus, crash_faults(name, ws))
         # Into the monitor's log, as the launcher does for --kill.
@@ -76,7 +78,7 @@ def revive(name: str, run_dir: str | Path | None = None, timeout: float = 30.0) 
     if alive(t.info.pid):
         raise UsageError(f"{name} is still running (pid {t.info.pid}); `muster kill {name}` "
                          "first")
-    with _bus(f"revive-{name}", t.table) as bus:
+    with _bus(f"revive-{name}", t) as bus:
         seen: set[str] = set()
         bus.watch_liveliness(lambda node, up: seen.add(node) if up else seen.discard(node))
         pid = spawn_detached(t.info)
@@ -88,12 +90,15 @@ def revive(name: str, run_dir: str | Path | None = None, timeout: float = 30.0) 
     return info
 
 
-def _bus(node: str, table: RunTable) -> "ZenohBus":
+def _bus(node: str, t: Target) -> "ZenohBus":
+    """A client of the run's router, as the operator when the run is secured (`muster up
+    --secure`: the router admits nobody without credentials)."""
     from protocol.bus import BusError
     from protocol.zenoh_bus import ZenohBus
 
     try:
-        return ZenohBus(node, table.mission, table.router, connect_timeout_ms=3000)
+        return ZenohBus(node, t.table.mission, t.table.router, connect_timeout_ms=3000,
+                        base=base_config(operator_access(t.run.path)))
     except BusError as exc:
         raise UsageError(f"cannot reach the run's router: {exc}") from None
 

@@ -5,6 +5,8 @@ users file (`users.txt`, lines user:password, 0600) and its config (`router.json
 muster/acl.py, default deny, with user/password authentication). Every process of the run then
 connects as itself: a robot as its id, the world as `world`, the monitor as `monitor`, the
 launcher as `operator`; a process that claims another's keys is refused by the router.
+The operator's tools that reach a running run later (`muster watch/status/kill/revive`) find
+its password in the same directory (`operator_access`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,19 @@ from .acl import OPERATOR_NAME, access_control, members, render, router_document
 from .zenoh_access import ZenohAccess
 
 SECURE_DIR = "secure"
+
+
+def password_path(run_dir: Path, node: str) -> Path:
+    """Where a secured run keeps `node`'s password."""
+    return run_dir / SECURE_DIR / f"{node}.password"
+
+
+def operator_access(run_dir: Path) -> ZenohAccess:
+    """How an operator's tool connects to the run in `run_dir`: as `operator` with the run's
+    password when the run is secured (its password file exists), plainly otherwise."""
+    path = password_path(run_dir, OPERATOR_NAME)
+    return ZenohAccess(user=OPERATOR_NAME, password_file=path) if path.exists() \
+        else ZenohAccess()
 
 
 def _write_private(path: Path, text: str) -> None:
@@ -47,7 +62,7 @@ class SecureRun:
                                                        f"{mission_id!r}"))
 
     def password_file(self, node: str) -> Path:
-        return self.dir / f"{node}.password"
+        return password_path(self.dir.parent, node)
 
     def access(self, node: str) -> ZenohAccess:
         """The options `node` connects with (the launcher and its tools: the operator)."""

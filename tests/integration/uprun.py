@@ -127,8 +127,9 @@ def muster(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
 class Observer:
     """A test's own view of a run, through its own client of the run's router."""
 
-    def __init__(self, router: str, mission: str) -> None:
-        self.bus = ZenohBus("observer", mission, router)
+    def __init__(self, router: str, mission: str, base=None) -> None:
+        # `base`: credentials for a secured run's router (muster.zenoh_access.base_config)
+        self.bus = ZenohBus("observer", mission, router, base=base)
         self.events: list[TaskEvent] = []
         self.time = 0.0
         self.alive: set[str] = set()
