@@ -58,7 +58,9 @@ def up(
     secure: bool = typer.Option(
         False, "--secure", help="Per-process credentials (random passwords, 0600, in "
         "<run>/secure/) and the mission's generated ACL on the run's router: each process "
-        "may put only under its own keys (deploy/README.md). Not with --router or --fault."),
+        "may put only under its own keys (deploy/README.md). Not with --router. A --fault "
+        "flood's rogue connects as the robot it floods as; the router refuses its puts on "
+        "the others' keys."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
     """Launch a mission locally: router, monitor, world and one agent process per robot.

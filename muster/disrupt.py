@@ -12,6 +12,11 @@ its time and records what happened (wall times, and when the team saw it) for th
   reconnection (router);
 - flood: a `python -m muster.rogue` child signing as the robot for `duration` sim s (its
   duration in wall s at the run's speed); its counts come from its ROGUE_DONE line.
+
+In a secured run (`--secure`) each tool connects as somebody the ACL knows (`access`): the
+rogue with the credentials of the robot it signs as (a compromised robot: the router passes
+what it puts on that robot's keys and refuses the rest), a restarted monitor or router with
+the command line it had, credentials and ACL included.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from dataclasses import dataclass, field
 from .children import Child, signal_group
 from .faultplan import FaultSpec
 from .rundir import ProcInfo
+from .zenoh_access import ZenohAccess
 
 log = logging.getLogger("muster.up")
 
@@ -68,6 +74,7 @@ class Disruptions:
     endpoint: str
     spawn: Spawn
     proc: Callable[[str], ProcInfo | None]  # the current process entry of a name
+    access: Callable[[str], ZenohAccess] = lambda node: ZenohAccess()  # how a node connects
     applied: list[Applied] = field(default_factory=list)
 
     def step(self, now: float, alive: set[str], losses: dict[str, list[float]],
@@ -104,7 +111,8 @@ class Disruptions:
             a.child = self.spawn(s.target, s.target, tuple(argv))
             return f"restarted the {s.target} at t={a.t:.2f}"
         argv = (sys.executable, "-m", "muster.rogue", "--connect", self.endpoint, "--mission",
-                self.mission_id, "--as", s.target, "--seconds", f"{s.duration / self.speed:g}")
+                self.mission_id, "--as", s.target, "--seconds", f"{s.duration / self.speed:g}",
+                *self.access(s.target).argv())
         a.child = self.spawn(f"rogue-{s.target}", "rogue", argv)
         return f"a rogue signing as {s.target} floods for {s.duration:g} s from t={a.t:.2f}"
 

@@ -151,9 +151,9 @@ class Launcher:
                     check_endpoint(endpoint)
                 except EndpointError as exc:
                     raise UsageError(f"{option}: {exc}") from None
-        if req.secure and (req.router is not None or req.faults):
+        if req.secure and req.router is not None:
             raise UsageError("--secure starts its own router with the mission's ACL: not with "
-                             "--router, nor with --fault (its tools hold no credentials yet)")
+                             "--router")
         mission = load_any(req.mission, req.robots)
         check_mission(req.strategy, req.strategy_options, mission)
         return mission
@@ -241,7 +241,7 @@ class Launcher:
         self.started_wall = time.time()
         self.disrupt = Disruptions(self.fault_specs, self.req.speed, self.mission.id, endpoint,
                                    spawn=lambda n, r, argv: self._spawn(n, r, argv),
-                                   proc=self._proc)
+                                   proc=self._proc, access=self._access)
         self._say(f"{len(self.mission.robots)} robots up, world at x{self.req.speed:g}; "
                   f"run directory {self.rd.path}")
 

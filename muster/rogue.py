@@ -1,13 +1,21 @@
 """A misbehaving node, for `--fault flood:ROBOT@T+D` and `muster bench failover`.
 
     python -m muster.rogue --connect ENDPOINT --mission ID --as ROBOT --seconds S [--rate N]
+                           [--user ROBOT --password-file FILE]
 
 For S wall seconds it listens to the whole mission and sends, round robin at N messages per
 second: exact copies of messages it just heard (duplicates), copies of the oldest it holds
-(stale), the last few in reverse order (reordered), and, signing as ROBOT on ROBOT's own keys,
+(stale), the last few in reverse order (reordered), signing as ROBOT on ROBOT's own keys,
 envelopes of protocol major 2 (foreign version) and bytes that are not a valid message
-(malformed). Every receiver must drop or tolerate all of it: the run's invariants hold and its
-mission is achieved anyway. Prints `ROGUE_DONE` with what it sent, and exits.
+(malformed), and, signing as ROBOT on the status key of another node it heard (a robot, the
+world), a valid status (foreign key). Every receiver must drop or tolerate all of it: the
+run's invariants hold and its mission is achieved anyway. Prints `ROGUE_DONE` with what it
+sent, and exits.
+
+Without an ACL the receivers drop the foreign-key statuses (sender mismatch, counted). In a
+secured run (`muster up --secure`) it connects with ROBOT's credentials, a robot turned rogue:
+the router refuses its puts on other nodes' keys (the replays and the foreign-key statuses),
+so no receiver ever counts a sender mismatch from it.
 """
 
 from __future__ import annotations
@@ -18,14 +26,19 @@ import random
 import sys
 import time
 from collections import deque
+from pathlib import Path
 
 import msgpack
 import zenoh
 
-from protocol.keys import KeySpace
+from protocol.codec import encode, make_envelope
+from protocol.keys import KeyError_, KeySpace, parse_key
+from protocol.messages import Status
 from protocol.zenoh_config import client_config, init_logging
 
-KINDS = ("duplicate", "stale", "reordered", "foreign_version", "malformed")
+from .zenoh_access import ZenohAccess, base_config
+
+KINDS = ("duplicate", "stale", "reordered", "foreign_version", "malformed", "foreign_key")
 
 
 def _malformed(rng: random.Random, robot: str) -> bytes:
@@ -49,9 +62,25 @@ def _foreign(robot: str, seq: int) -> bytes:
                           "body": {"robot": robot, "mood": "elsewhere"}})
 
 
+def _impersonated(robot: str, seq: int) -> bytes:
+    """A valid status signed as `robot`, for another robot's key."""
+    return encode(make_envelope(robot, seq, Status(robot=robot, x=0.0, y=0.0, theta=0.0,
+                                                   battery=1.0, state="idle",
+                                                   strategy="rogue"), 0.0, time.time()))
+
+
+def _other_node(key: str, robot: str) -> str | None:
+    """The node that publishes on `key` (a robot, the world), unless it is `robot` itself."""
+    try:
+        publisher = parse_key(key).publisher
+    except KeyError_:
+        return None
+    return publisher if publisher and publisher != robot else None
+
+
 def flood(endpoint: str, mission: str, robot: str, seconds: float, rate: float,
-          seed: int = 0) -> dict[str, int]:
-    """Send the flood; returns how many of each kind went out."""
+          seed: int = 0, access: ZenohAccess = ZenohAccess()) -> dict[str, int]:
+    """Send the flood (connecting with `access`); returns how many of each kind went out."""
     init_logging()
     keys = KeySpace(mission)
     rng = random.Random(seed)
@@ -59,7 +88,8 @@ def flood(endpoint: str, mission: str, robot: str, seconds: float, rate: float,
     sent = dict.fromkeys(KINDS, 0)
     own = [keys.status(robot), keys.bid("t0", robot), keys.join("t0", robot),
            keys.intent("t0", robot)]
-    with zenoh.open(client_config(endpoint)) as session:
+    others: set[str] = set()
+    with zenoh.open(client_config(endpoint, base=base_config(access))) as session:
         sub = session.declare_subscriber(keys.all(), zenoh.handlers.RingChannel(256))
         deadline = time.monotonic() + seconds
         seq = itertools.count(1)
@@ -69,6 +99,9 @@ def flood(endpoint: str, mission: str, robot: str, seconds: float, rate: float,
             while (sample := sub.handler.try_recv()) is not None:
                 if sample.kind == zenoh.SampleKind.PUT:
                     heard.append((str(sample.key_expr), sample.payload.to_bytes()))
+                    other = _other_node(str(sample.key_expr), robot)
+                    if other is not None:
+                        others.add(other)
             if kind == "duplicate" and heard:
                 session.put(*heard[-1])
             elif kind == "stale" and heard:
@@ -80,6 +113,9 @@ def flood(endpoint: str, mission: str, robot: str, seconds: float, rate: float,
                 session.put(rng.choice(own[:1]), _foreign(robot, next(seq)))
             elif kind == "malformed":
                 session.put(rng.choice(own), _malformed(rng, robot))
+            elif kind == "foreign_key" and others:
+                session.put(keys.status(rng.choice(sorted(others))),
+                            _impersonated(robot, next(seq)))
             else:
                 continue
             sent[kind] += 1
@@ -96,8 +132,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, required=True)
     p.add_argument("--rate", type=float, default=200.0, help="messages per second")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--user", help="username at a router with authentication (a secured run)")
+    p.add_argument("--password-file", type=Path, help="the password of --user")
     a = p.parse_args(argv)
-    sent = flood(a.connect, a.mission, a.robot, a.seconds, a.rate, a.seed)
+    acc = ZenohAccess(user=a.user, password_file=a.password_file)
+    sent = flood(a.connect, a.mission, a.robot, a.seconds, a.rate, a.seed, acc)
     print("ROGUE_DONE " + " ".join(f"{k}={v}" for k, v in sent.items()), flush=True)
     return 0
 

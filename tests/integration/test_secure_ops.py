@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,7 @@ import pytest
 from monitor.invariants import check
 from muster.secure_run import operator_access
 from muster.zenoh_access import base_config
+from protocol.inbound import DECODE_REASONS, SENDER_MISMATCH
 from tests.helpers.procs import Child, ProcessGroup
 from tests.integration.uprun import (Observer, assert_all_gone, finish, mission_of, muster,
                                     start_up)
@@ -75,3 +77,24 @@ def test_kill_status_watch_revive_reach_a_secured_run(procs, tmp_path) -> None:
     assert check(run.events, mission_of(run_dir)) == []
     assert_all_gone(run)
 
+
+def test_a_rogue_robot_in_a_secured_run_is_refused_on_the_others_keys(procs, tmp_path) -> None:
+    run_dir = tmp_path / "run"
+    up = start_up(procs, run_dir, SMOKE, "--secure", "--speed", "3", "--fault", "flood:r2@2+12")
+    run = finish(up, run_dir)
+    assert run.rc == 0 and run.summary["achieved"], run.output
+    rogue = next(p for p in run.table["processes"] if p["role"] == "rogue")
+    assert rogue["argv"][rogue["argv"].index("--user") + 1] == "r2"  # a robot turned rogue
+    note = run.summary["faults"][0]["note"]
+    sent = {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", note)}
+    assert note.startswith("ROGUE_DONE") and sent["foreign_key"] > 0 and sent["malformed"] > 0
+    rejected = Counter()
+    for e in run.events:
+        if e["kind"] == "rejected":
+            rejected[e["reason"]] += e["count"]
+    # What it put on r2's own keys passed the router and the monitor dropped it; what it put
+    # on other robots' keys (statuses signed r2) never reached the monitor: the ACL refused it.
+    assert sum(rejected[r] for r in DECODE_REASONS) > 0, rejected
+    assert rejected[SENDER_MISMATCH] == 0, rejected
+    assert check(run.events, mission_of(run_dir)) == []
+    assert_all_gone(run)
