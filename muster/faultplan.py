@@ -6,7 +6,8 @@
     restart:monitor@T    SIGKILL the monitor and start it again (it rebuilds from snapshots)
     restart:router@T     SIGKILL the router and start it again on the same endpoint
     flood:ROBOT@T+D      a rogue process floods, signing as ROBOT, D sim s of duplicate, stale,
-                         reordered, foreign-version, malformed and foreign-key messages (muster.rogue)
+                         reordered, foreign-version, malformed and foreign-key messages
+                         (muster.rogue)
 
 Parsing only; the launcher applies them (muster.disrupt).
 """
