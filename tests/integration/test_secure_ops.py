@@ -29,8 +29,9 @@ SMOKE = "missions/smoke.toml"
 
 def secured_run(procs: ProcessGroup, run_dir: Path, *args: str) -> tuple[Child, str]:
     """`muster up --secure` of the smoke mission in the background, once every process is up;
-    (the child, its router's endpoint)."""
-    up = start_up(procs, run_dir, SMOKE, "--secure", "--speed", "3", *args)
+    (the child, its router's endpoint). At 1.5x its 36 sim s last about 24 s: room for five
+    commands to start one after the other on a loaded machine before r1 and r3 finish alone."""
+    up = start_up(procs, run_dir, SMOKE, "--secure", "--speed", "1.5", *args)
     up.wait_for(r"robots up, world at", timeout=90)
     return up, json.loads((run_dir / "pids.json").read_text())["router"]
 
