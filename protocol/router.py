@@ -65,7 +65,7 @@ def run_router(listen: Sequence[str] = (), connect: Sequence[str] = (), *,
     `base`: an already loaded config (credentials, TLS: muster/zenoh_access.py) used instead
     of reading `config_file`. Raises RouterError when the router cannot start.
     """
-    init_logging("info" if verbose else "warn")
+    init_logging("info" if verbose else "error")
     stop = stop or threading.Event()
     session, endpoint = open_router(listen, connect, config_file=config_file, base=base)
     try:

@@ -61,7 +61,7 @@ def check_endpoint(endpoint: str, *, allow_port_zero: bool = False) -> str:
     return endpoint
 
 
-def init_logging(level: str = "warn") -> None:
+def init_logging(level: str = "error") -> None:
     """Initialise zenoh's (Rust) logging once per process; RUST_LOG overrides `level`.
 
     Zenoh can only log to file descriptor 1 (docs/zenoh.md §9), where a muster process prints
