@@ -106,4 +106,12 @@ def _task(t: Task) -> dict[str, Any]:
         out["window"] = list(t.window)
     if t.time_limit is not None:
         out["time_limit"] = t.time_limit
+    if t.optional:
+        out["optional"] = True
+    if t.value:
+        out["value"] = t.value
+    if t.serves:
+        out["serves"] = t.serves
+    if t.parties:
+        out["parties"] = list(t.parties)
     return out

@@ -31,6 +31,10 @@ def read_task(t: Table, index: int, ctx: Context) -> Task | None:
         "duration": t.get("duration", k.number, 0.0),
         "window": t.get("window", k.window, None),
         "time_limit": t.get("time_limit", k.number, None),
+        "optional": t.get("optional", k.boolean, False),
+        "value": t.get("value", k.number, 0.0),
+        "serves": t.get("serves", k.ident, ""),
+        "parties": t.get("parties", k.idents, ()),
     }
     if ident is None:
         return None

@@ -151,6 +151,13 @@ class Task:
     duration: float = 0.0  # dwell time; for inspect, seconds spent at each point
     window: tuple[float, float] | None = None  # [earliest start, latest end], sim seconds
     time_limit: float | None = None  # max execution time before redistribution (HETERO §4.1)
+    # Optional tasks (RETIRE §3.4's bingo games and recharges): a mission is achieved without
+    # them; `value` is what doing one is worth (counted only when the task it `serves`, if any,
+    # is done too). missions.optional holds the rules every process applies.
+    optional: bool = False
+    value: float = 0.0
+    serves: str = ""  # an optional task this one prepares: it must end before that one starts
+    parties: tuple[str, ...] = ()  # people it occupies: tasks sharing a party never overlap
 
     @property
     def reqno(self) -> int:
@@ -183,6 +190,11 @@ class Mission:
     @cached_property
     def task_by_id(self) -> dict[str, Task]:
         return {t.id: t for t in self.tasks}
+
+    @cached_property
+    def mandatory(self) -> tuple[Task, ...]:
+        """The tasks the mission cannot be achieved without."""
+        return tuple(t for t in self.tasks if not t.optional)
 
     @cached_property
     def robot_by_id(self) -> dict[str, Robot]:

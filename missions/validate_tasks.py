@@ -76,6 +76,7 @@ def _check_task(c: Checker, i: int, t: Task) -> None:
     elif t.type == "dwell" and t.duration <= 0:
         c.add(w + ".duration", "a dwell task needs duration > 0 (seconds to stay at its place)")
     _check_times(c, w, t)
+    _check_optional(c, w, t)
 
 
 def _check_roles(c: Checker, i: int, t: Task) -> None:
@@ -131,6 +132,28 @@ def _check_times(c: Checker, w: str, t: Task) -> None:
         c.add(w + ".time_limit", f"expected a time limit > 0 seconds, got {t.time_limit:g}")
 
 
+def _check_optional(c: Checker, w: str, t: Task) -> None:
+    """RETIRE §3.4's optional activities: a value only on what may be skipped; `serves` names
+    another optional task (a reminder serves its game: worth nothing if the game is skipped)."""
+    if t.value < 0:
+        c.add(w + ".value", f"expected a value >= 0, got {t.value:g}")
+    elif t.value and not t.optional:
+        c.add(w + ".value", "only an optional task has a value (a mandatory one is always "
+                            "done): add optional = true or remove value")
+    if not t.serves:
+        return
+    served = c.m.task_by_id.get(t.serves)
+    if not t.optional:
+        c.add(w + ".serves", "only an optional task serves another: add optional = true")
+    elif t.serves == t.id:
+        c.add(w + ".serves", f"task '{t.id}' serves itself")
+    elif served is None:
+        c.add(w + ".serves", f"unknown task '{t.serves}': no task has that id")
+    elif t.serves in t.deps:
+        c.add(w + ".serves", f"'{t.serves}' is also a dependency: it must end before "
+                             f"'{t.id}' starts, and serves says the opposite")
+
+
 # --------------------------------------------------------------------------------------------
 
 
@@ -149,6 +172,9 @@ def check_dag(c: Checker) -> None:
                 c.add(_where(c, i, t) + ".deps", f"unknown dependency '{d}': no task has that id")
             else:
                 mine[d] = None
+                if not t.optional and c.m.task_by_id[d].optional:
+                    c.add(_where(c, i, t) + ".deps", f"depends on the optional task '{d}', "
+                          "which may be skipped: make this task optional too")
     try:
         graphlib.TopologicalSorter(preds).prepare()
         return
