@@ -74,6 +74,7 @@ class Beliefs:
         self.objects: dict[str, Point] = {o.id: o.pos for o in (*mission.boxes, *mission.items)}
         self.coalitions: dict[str, Coalition] = {}  # auction id -> coalition (live ones)
         self.ended: set[str] = set()  # ids of coalitions that are done or disbanded
+        self.closed: set[str] = set()  # optional tasks skipped for good (missions.optional)
         self.version = 0  # bumped on every change that can alter a decision
         self.world_time = 0.0  # latest world time stamp seen (task events)
         self.alive_version = 0  # bumped when a robot joins or is lost

@@ -4,6 +4,7 @@
 - executable:   the robots alive can fill every role (a robot fills one role);
 - in execution: a coalition owns the task or an auction for it is open;
 - achieved:     the world reported it achieved;
+- closed:       an optional task that can no longer happen (missions.optional): ineligible;
 - eligible:     suitable, executable, neither in execution nor achieved;
 - active:       eligible and every predecessor achieved;  inactive: eligible, waiting on one.
 
@@ -55,7 +56,8 @@ def staffable_tasks(mission: Mission, beliefs: Beliefs, classifier: "Classifier"
     robot's choice, so a strategy computes it once per selection."""
     busy = beliefs.busy_robots()
     free = type_counts(mission, (r for r in beliefs.alive if r not in busy))
-    return [t for t, s in beliefs.tasks.items() if not s.achieved and not beliefs.in_execution(t)
+    return [t for t, s in beliefs.tasks.items() if not s.achieved and t not in beliefs.closed
+            and not beliefs.in_execution(t)
             and beliefs.deps_done(s.task) and classifier.executable(t)
             and can_fill_types(mission, s.task, free)]
 
@@ -162,6 +164,8 @@ class Classifier:
         ts = b.tasks[tid]
         if ts.achieved:
             return "achieved"
+        if tid in b.closed and ts.started_at < 0 and not b.in_execution(tid):
+            return "ineligible"
         if tid not in self.suitable or not self.executable(tid):
             return "ineligible"
         if b.in_execution(tid):
@@ -187,7 +191,7 @@ class Classifier:
             if tid not in ok:
                 ts = b.tasks[tid]
                 ok[tid] = ts.achieved or tid in owned or (
-                    self.executable(tid) and all(runnable(d) for d in ts.task.deps))
+                    tid not in b.closed and self.executable(tid) and all(runnable(d) for d in ts.task.deps))
             return ok[tid]
 
         for tid, ts in b.tasks.items():

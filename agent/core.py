@@ -19,6 +19,7 @@ import random
 from collections.abc import Iterable
 
 from missions.model import Mission
+from missions.optional import closed_tasks
 from protocol import extension
 from protocol.errors import ProtocolError
 from protocol.messages import (Auction, Award, Bid, Body, Command, Extension, Intent, Join, Leave,
@@ -53,6 +54,7 @@ class DecisionCore:
         self.config = config or CoreConfig()
         self.b = Beliefs(mission, robot)
         self.cls = Classifier(self.b)
+        self._has_optional = any(t.optional for t in mission.tasks)
         rt = mission.robot_type(robot)
         pose = mission.robot_by_id[robot].pose
         self.body = BodyState(pose[0], pose[1], rt.battery.capacity)
@@ -130,6 +132,8 @@ class DecisionCore:
                 self.crew.resume()
             case Tick():
                 pass
+        if self._has_optional:
+            self._close_optional()
         if isinstance(ev, (PeerMessage, WorldTask)):
             if before == (self.b.version, self._local):
                 return False  # bids for others' rounds, statuses...: nothing we decide on
@@ -138,6 +142,19 @@ class DecisionCore:
             if before[1] == self._local and self._others_forming(ev):
                 return False
         return True
+
+    def _close_optional(self) -> None:
+        """Skip for good the optional tasks that can no longer happen (missions.optional):
+        no strategy starts one whose window has passed or whose served task has begun."""
+        b = self.b
+        achieved = {t for t, s in b.tasks.items() if s.achieved}
+        started = {t for t, s in b.tasks.items() if s.started_at >= 0}
+        new = closed_tasks(b.mission, self.now, achieved, started, b.closed) - b.closed
+        if new:
+            b.closed |= new
+            b.version += 1
+            for t in new:
+                self.cls.touch(t)
 
     def _others_forming(self, ev: PeerMessage | WorldTask) -> bool:
         """A free robot hearing other robots form a coalition it is not part of: the team

@@ -10,6 +10,7 @@ reallocations); `muster sim` builds its result with it, the launcher its `--json
 from __future__ import annotations
 
 from missions.model import Mission
+from missions.optional import mission_achieved
 
 from .events import Event
 from .metrics import losses
@@ -53,7 +54,7 @@ def summarize(events: list[Event], mission: Mission) -> dict:
     tasks = [_task(t.id, starts.get(t.id, []), achieved.get(t.id), endings)
              for t in mission.tasks]
     achieved_at = {tid: e["t"] for tid, e in achieved.items()}
-    all_done = all(t.id in achieved_at for t in mission.tasks)
+    all_done = mission_achieved(mission, achieved_at)  # (optional tasks may be skipped)
     counts = next((e.get("counts", {}) for e in reversed(events) if e["kind"] == "messages"), {})
     messages = {k: int(v) for k, v in sorted(counts.items())}
     walls = [e["wall"] for e in events if isinstance(e.get("wall"), (int, float))]

@@ -21,6 +21,7 @@ from agent.events import Action, Listen, PeerJoined, PeerLost, PeerMessage, Publ
     Tick, WakeUp, WorldObjects, WorldTask
 from agent.strategy import CoreConfig
 from missions.model import Mission
+from missions.optional import closed_tasks, mission_achieved, mission_over
 from monitor.events import EventLog
 from monitor.observer import Observer
 from monitor.summary import summarize
@@ -126,6 +127,9 @@ class Simulation:
         self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
         self.killed: list[dict] = []
         self._achieved_at: dict[str, float] = {}
+        self._started: set[str] = set()
+        self._closed: set[str] = set()
+        self._optional = any(t.optional for t in mission.tasks)
         self._setup(robot_ids)
 
     # ------------------------------------------------------------------ wiring
@@ -244,13 +248,22 @@ class Simulation:
     def step(self) -> bool:
         """Advance to the next instant something happens and run it; False when the mission
         is achieved, nothing is left to happen, or the time limit is reached."""
-        if len(self._achieved_at) == len(self.m.tasks):
+        if len(self._achieved_at) == len(self.m.tasks) or self._over():
             return False
         t = self._next_time()
         if t is None or t > self.o.max_time:
             return False
         self._step(t)
         return True
+
+    def _over(self) -> bool:
+        """With optional tasks: every mandatory task achieved and every optional one achieved
+        or closed (missions.optional), so nothing is left that could still happen."""
+        if not self._optional:
+            return False
+        self._closed = closed_tasks(self.m, self.net.now, self._achieved_at, self._started,
+                                    self._closed)
+        return mission_over(self.m, self._achieved_at, self._closed)
 
     def kill_now(self, robot: str) -> None:
         """Kill `robot` at the current instant (as --kill does at its time)."""
@@ -264,9 +277,8 @@ class Simulation:
         settle_until = self.net.now + SETTLE
         while (t := self.net.next_delivery_time()) is not None and t <= settle_until:
             self._step(t)
-        n_tasks = len(self.m.tasks)
         makespan = max(self._achieved_at.values(), default=0.0)
-        achieved = len(self._achieved_at) == n_tasks
+        achieved = mission_achieved(self.m, self._achieved_at)
         self.observer.flush_messages(self.net.now)
         self.log.add(self.net.now, "run_end", achieved=achieved,
                      makespan=round(makespan, 6) if achieved else None,
@@ -323,6 +335,8 @@ class Simulation:
         for ev in events:
             if ev.state == "achieved" and ev.task not in self._achieved_at:
                 self._achieved_at[ev.task] = now
+            elif ev.state == "started":
+                self._started.add(ev.task)
             self.world_bus.publish(ev, sim_time=now)
         for robot, up in updates:
             if robot in self.cores:
