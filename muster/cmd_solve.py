@@ -28,36 +28,45 @@ def require_ortools() -> None:
         raise UsageError(f"muster solve needs OR-Tools, which is not installed: {INSTALL}")
 
 
-def check_flags(path: str, seconds: float, workers: int) -> None:
+OBJECTIVES = ("makespan", "value")  # (muster.solve_model.OBJECTIVES, without importing ortools)
+
+
+def check_flags(path: str, seconds: float, workers: int, objective: str = "makespan") -> None:
     if not Path(path).is_file():
         raise UsageError(f"{path}: no such file")
     if not seconds > 0:
         raise UsageError(f"--seconds {seconds:g}: expected a positive time limit in seconds")
     if workers < 1:
         raise UsageError(f"--workers {workers}: expected at least 1")
+    if objective not in OBJECTIVES:
+        raise UsageError(f"--objective {objective}: expected one of {', '.join(OBJECTIVES)}")
 
 
-def solve_file(path: str, seconds: float, workers: int) -> dict[str, Any]:
+def solve_file(path: str, seconds: float, workers: int, objective: str = "makespan"
+               ) -> dict[str, Any]:
     """The report of one solve (the JSON's keys); UsageError for bad input or a mission the
     model does not cover."""
-    check_flags(path, seconds, workers)
+    check_flags(path, seconds, workers, objective)
     require_ortools()
     from .solve_model import Unsolvable, solve  # (ortools: only once it is known to be there)
 
     mission = load_any(path)
     try:
-        sol = solve(mission, seconds, workers)
+        sol = solve(mission, seconds, workers, objective)
     except Unsolvable as exc:
         raise UsageError(f"{path}: {exc}") from None
     return {"mission": mission.id, "makespan": sol.makespan, "status": sol.status,
             "bound": sol.bound, "wall_seconds": sol.wall_seconds,
             "schedule": [{"task": s.task, "start": s.start, "end": s.end,
-                          "robots": list(s.robots)} for s in sol.schedule]}
+                          "robots": list(s.robots)} for s in sol.schedule],
+            "objective": sol.objective, "value": sol.value, "recharges": sol.recharges}
 
 
 def print_report(report: dict[str, Any], console: Console) -> None:
+    unit = " s" if report.get("objective", "makespan") == "makespan" else ""
     console.print(f"status {report['status']}, makespan {report['makespan']:g} s, "
-                  f"bound {report['bound']:g} s, wall {report['wall_seconds']:.2f} s",
+                  f"bound {report['bound']:g}{unit}, wall {report['wall_seconds']:.2f} s, "
+                  f"value {report['value']:g}, recharges {report['recharges']}",
                   markup=False, highlight=False)
     t = Table(title=f"muster solve: {report['mission']}")
     for col in ("task", "start", "end", "robots"):
@@ -78,16 +87,22 @@ def register(app: typer.Typer) -> None:
                                                 "bound, wall_seconds and the schedule here."),
         workers: int = typer.Option(DEFAULT_WORKERS, "--workers", help="CP-SAT search "
                                     "threads."),
+        objective: str = typer.Option("makespan", "--objective", help="makespan: the "
+                                      "shortest schedule; value: RETIRE's objective, the most "
+                                      "value of optional tasks done, then the fewest "
+                                      "recharges, then the shortest makespan (bound is then "
+                                      "the value's)."),
     ) -> None:
         """Compute a makespan-optimal centralized schedule with OR-Tools CP-SAT (status
         optimal, or feasible at the time limit; exit 1 when infeasible or nothing found).
 
-        Times in ticks of 0.01 s, rounded up. Recharge tasks are refused (battery levels are
-        not modelled). Example: muster solve missions/smoke.toml --seconds 10 --json s.json
+        Times in ticks of 0.01 s, rounded up. Battery levels (move, work, recharge to full)
+        are modelled when they can matter. Skipped optional tasks are not in the schedule.
+        Example: muster solve missions/smoke.toml --objective value --json s.json
         """
         console = Console()
         with user_errors():
-            report = solve_file(mission, seconds, workers)
+            report = solve_file(mission, seconds, workers, objective)
         if report["status"] not in ("optimal", "feasible"):
             why = ("the constraints admit no schedule" if report["status"] == "infeasible"
                    else f"no schedule found within {seconds:g} s")

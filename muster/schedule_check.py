@@ -5,7 +5,12 @@ The rules: every task once; each after its dependencies; its robots exist, are d
 its roles (a robot one role, each with every capability it needs); it lasts what
 `missions.timing.execution_time` gives for its slowest member; inside its window; no robot in
 two tasks at once, and between two consecutive tasks of a robot (and before its first, from its
-start pose) at least the drive `agent.costs.travel_time` says.
+start pose) at least the drive `agent.costs.travel_time` says. Optional tasks may be missing;
+one that is there has its dependencies there too, and one that serves another ends before that
+one starts. Tasks sharing a party never overlap (nor the task a party's task serves, with the
+other tasks of that party). When batteries matter (`muster.solve_energy.matters`), each robot's
+energy, replayed from full along its tasks, never drops below 0, and a recharge lasts at least
+until the robot is full.
 
 Times are compared with TOLERANCE: the solver works in ticks of 1/SCALE s, rounded up.
 """
@@ -18,8 +23,9 @@ import networkx as nx
 
 from agent.costs import travel_time
 from missions.model import Mission, Task
-from missions.timing import execution_time
+from missions.timing import execution_time, work_distance
 
+from . import solve_energy
 from .solve_model import SCALE, Scheduled
 
 TOLERANCE = 1.0 / SCALE + 1e-9  # s: one tick of rounding up
@@ -52,10 +58,15 @@ def _task_problems(mission: Mission, s: Scheduled, by_task: dict[str, Scheduled]
     elif not fills_roles(mission, t, s.robots):
         out.append(f"{t.id}: robots {list(s.robots)} do not fill its roles")
     for d in t.deps:
-        if d in by_task and s.start < by_task[d].end - TOLERANCE:
+        if d not in by_task:
+            out.append(f"{t.id}: its dependency {d} is not scheduled")
+        elif s.start < by_task[d].end - TOLERANCE:
             out.append(f"{t.id}: starts at {s.start:g} before its dependency {d} ends "
                        f"({by_task[d].end:g})")
-    if s.robots:
+    if t.serves and (t.serves not in by_task
+                     or by_task[t.serves].start < s.end - TOLERANCE):
+        out.append(f"{t.id}: serves {t.serves}, which does not start after it ends")
+    if s.robots and t.type != "recharge":  # (a recharge lasts until full: _energy_problems)
         need = execution_time(mission, t, min(mission.robot_type(r).speed for r in s.robots))
         if abs((s.end - s.start) - need) > TOLERANCE:
             out.append(f"{t.id}: lasts {s.end - s.start:g} s, its execution takes {need:g} s")
@@ -82,17 +93,61 @@ def _robot_problems(mission: Mission, robot: str, mine: list[Scheduled]) -> list
     return out
 
 
+def _energy_problems(mission: Mission, robot: str, mine: list[Scheduled]) -> list[str]:
+    b = mission.robot_type(robot).battery
+    level, at, out = b.capacity, mission.robot_by_id[robot].pose[:2], []
+    for s in sorted(mine, key=lambda s: (s.start, s.end)):
+        t = mission.task_by_id[s.task]
+        level -= b.move * solve_energy.metres(mission, at, mission.task_start(t))
+        if t.type == "recharge":
+            need = (b.capacity - level) / solve_energy.charge_rate(mission, t, robot)
+            if s.end - s.start < need - TOLERANCE:
+                out.append(f"{robot}: recharge {t.id} lasts {s.end - s.start:g} s, filling "
+                           f"up takes {need:g} s")
+            level = b.capacity
+        else:
+            level -= b.move * work_distance(mission, t) + b.work * (s.end - s.start)
+        if level < -1e-6:
+            out.append(f"{robot}: battery empty ({level:g}) by the end of {t.id}")
+            break
+        at = mission.task_end(t)
+    return out
+
+
+def _party_problems(mission: Mission, schedule: Sequence[Scheduled]) -> list[str]:
+    by_task = {s.task: s for s in schedule}
+    busy: dict[str, list[tuple[float, float, str]]] = {}
+    for s in schedule:
+        t = mission.task_by_id[s.task]
+        for p in t.parties:
+            busy.setdefault(p, []).append((s.start, s.end, t.id))
+            if t.serves in by_task:
+                g = by_task[t.serves]
+                busy[p].append((g.start, g.end, f"{g.task} (served by {t.id})"))
+    out = []
+    for p, spans in busy.items():
+        spans.sort()
+        for (s0, e0, a), (s1, _, b) in zip(spans, spans[1:]):
+            if s1 < e0 - TOLERANCE:
+                out.append(f"party {p}: in {a} and {b} at once")
+    return out
+
+
 def check_schedule(mission: Mission, schedule: Sequence[Scheduled]) -> list[str]:
     """Every rule `schedule` breaks, one line each ([] when it is valid)."""
     by_task = {s.task: s for s in schedule}
-    out = [f"{t.id}: not scheduled" for t in mission.tasks if t.id not in by_task]
+    out = [f"{t.id}: not scheduled" for t in mission.tasks
+           if t.id not in by_task and not t.optional]
     out += [f"{s.task}: scheduled {n} times" for s in by_task.values()
             if (n := sum(1 for x in schedule if x.task == s.task)) > 1]
     out += [f"{s.task}: no such task" for s in schedule if s.task not in mission.task_by_id]
     for s in schedule:
         if s.task in mission.task_by_id:
             out += _task_problems(mission, s, by_task)
+    battery = solve_energy.matters(mission)
     for r in mission.robots:
         mine = [s for s in schedule if r.id in s.robots and s.task in mission.task_by_id]
         out += _robot_problems(mission, r.id, mine)
-    return out
+        if battery:
+            out += _energy_problems(mission, r.id, mine)
+    return out + _party_problems(mission, [s for s in schedule if s.task in mission.task_by_id])

@@ -16,6 +16,17 @@ Two exact formulations, chosen by the mission:
   the solve by start time (interval graphs are perfect: a profile within capacity always has
   an assignment), which spares the solver the robots' symmetry.
 
+Optional tasks (RETIRE §3.4) are optional intervals, present or not; a task that `serves`
+another is present only with it and ends before it starts; tasks sharing a party (a user) never
+overlap, and a task serving another occupies its parties during that one too (the paper's user
+interval in a bingo game, whose presence is the reminder's, constraints (2), (6), (7)). Battery
+levels: `muster.solve_energy`.
+
+Objectives: `makespan` (minimize it; optional tasks are then skipped unless mandatory ones need
+them) and `value` (RETIRE's objective (1), lexicographic: the most value of the optional tasks
+done, then the fewest recharges, then the shortest makespan), as one weighted sum whose weights
+keep the orders apart.
+
 ortools is imported here only: `muster solve` checks it is installed before importing this.
 """
 
@@ -31,8 +42,12 @@ from agent.costs import travel_time
 from missions.model import Mission, Point, Task
 from missions.timing import execution_time
 
+from . import solve_energy
+from .solve_energy import Energy
+
 SCALE = 100  # integer ticks per sim second
-UNMODELLED = ("recharge",)  # a recharge lasts as long as the battery is empty: not modelled
+OBJECTIVES = ("makespan", "value")
+VALUE_SCALE = 100  # integer steps per unit of a task's value
 
 
 class Unsolvable(Exception):
@@ -54,6 +69,9 @@ class Solution:
     bound: float | None
     wall_seconds: float
     schedule: tuple[Scheduled, ...]
+    objective: str = "makespan"
+    value: float | None = None  # of the optional tasks done (missions.optional.earned)
+    recharges: int | None = None  # recharge tasks done
 
 
 def ticks(seconds: float) -> int:
@@ -76,15 +94,22 @@ def capable(mission: Mission, task: Task) -> list[list[str]]:
 
 
 def check_supported(mission: Mission) -> None:
-    for t in mission.tasks:
-        if t.type in UNMODELLED:
-            raise Unsolvable(f"task {t.id!r} is a recharge: muster solve does not model "
-                             "battery levels over time (how long a recharge lasts)")
+    if not solve_energy.matters(mission):
+        return
+    for name, rt in mission.robot_types.items():
+        if rt.battery.idle > 0:
+            raise Unsolvable(f"robot type {name!r} drains {rt.battery.idle:g} per second idle: "
+                             "muster solve models move, work and charge, not idle drain")
+
+
+def _needs_routes(mission: Mission) -> bool:
+    return (solve_energy.matters(mission)
+            or any(t.optional or t.parties for t in mission.tasks))
 
 
 def _classes(mission: Mission) -> dict[frozenset[str], int] | None:
     """The robot classes of the cumulative formulation, or None when it does not apply."""
-    if not mission.zero_travel:
+    if not mission.zero_travel or _needs_routes(mission):
         return None
     sets = {frozenset(c) for t in mission.tasks for c in capable(mission, t)}
     if any(a != b and a & b for a in sets for b in sets):
@@ -101,62 +126,115 @@ def horizon(mission: Mission) -> int:
     total = sum(drive + max(exec_ticks(mission, t, r) for c in capable(mission, t) for r in c)
                 for t in mission.tasks)
     late = max((ticks(t.window[0]) for t in mission.tasks if t.window), default=0)
-    return total + late + 1
+    charges = sum(max(ticks(solve_energy.full_charge_seconds(mission, t, r))
+                      for c in capable(mission, t) for r in c)
+                  for t in mission.tasks if t.type == "recharge")
+    return total + late + charges + 1
 
 
 class _Model:
     """The CP-SAT variables of one mission, and the decoding of a solution."""
 
-    def __init__(self, mission: Mission) -> None:
+    def __init__(self, mission: Mission, objective: str = "makespan") -> None:
         self.m = mission
         self.cp = cp_model.CpModel()
-        h = horizon(mission)
+        h = self.h = horizon(mission)
         self.start = {t.id: self.cp.NewIntVar(0, h, f"s_{t.id}") for t in mission.tasks}
         self.end = {t.id: self.cp.NewIntVar(0, h, f"e_{t.id}") for t in mission.tasks}
         self.dur = {t.id: self.cp.NewIntVar(0, h, f"d_{t.id}") for t in mission.tasks}
+        self.pres = {t.id: self._presence(t) for t in mission.tasks}
+        self.interval = {t.id: self.cp.NewOptionalIntervalVar(
+            self.start[t.id], self.dur[t.id], self.end[t.id], self.pres[t.id], f"i_{t.id}")
+            for t in mission.tasks}
         self.makespan = self.cp.NewIntVar(0, h, "makespan")
         self.present: dict[tuple[str, str], cp_model.IntVar] = {}
         self.classes = _classes(mission)
+        self.energy = Energy(self.cp, mission) if solve_energy.matters(mission) else None
         for t in mission.tasks:
             self._task(t)
+        self._parties()
         if self.classes is not None:
             self._cumulative()
         else:
             for r in mission.robots:
                 self._robot_route(r.id)
-        self.cp.AddMaxEquality(self.makespan, list(self.end.values()))
-        self.cp.Minimize(self.makespan)
+        for t in mission.tasks:
+            self.cp.Add(self.makespan >= self.end[t.id]).OnlyEnforceIf(self.pres[t.id])
+        self._objective(objective)
+
+    def _presence(self, t: Task) -> cp_model.IntVar:
+        p = self.cp.NewBoolVar(f"pres_{t.id}")
+        if not t.optional:
+            self.cp.Add(p == 1)
+        return p
+
+    def _objective(self, objective: str) -> None:
+        if objective == "makespan":
+            self.cp.Minimize(self.makespan)
+            return
+        # Lexicographic by weights: one recharge outweighs any makespan, one value step any
+        # number of recharges (RETIRE (1) weighs recharges by 0.01 of a participation).
+        recharges = [self.pres[t.id] for t in self.m.tasks if t.type == "recharge"]
+        w_recharge = self.h + 1
+        w_value = (len(recharges) + 1) * w_recharge
+        value = sum(round(t.value * VALUE_SCALE) * self.pres[t.id]
+                    for t in self.m.tasks if t.optional and t.value)
+        self.cp.Maximize(w_value * value - w_recharge * sum(recharges) - self.makespan)
+        self.weights = (w_value, w_recharge)
 
     def _task(self, t: Task) -> None:
-        cp, s, e = self.cp, self.start[t.id], self.end[t.id]
-        cp.NewIntervalVar(s, self.dur[t.id], e, f"i_{t.id}")
+        cp, s, e, here = self.cp, self.start[t.id], self.end[t.id], self.pres[t.id]
         for d in t.deps:
-            cp.Add(s >= self.end[d])
+            cp.Add(s >= self.end[d]).OnlyEnforceIf(here)
+            cp.AddImplication(here, self.pres[d])
+        if t.serves:
+            cp.AddImplication(here, self.pres[t.serves])
+            cp.Add(e <= self.start[t.serves]).OnlyEnforceIf(here)
         if t.window is not None:
-            cp.Add(s >= ticks(t.window[0]))
-            cp.Add(e <= math.floor(t.window[1] * SCALE + 1e-9))
+            cp.Add(s >= ticks(t.window[0])).OnlyEnforceIf(here)
+            cp.Add(e <= math.floor(t.window[1] * SCALE + 1e-9)).OnlyEnforceIf(here)
         if self.classes is not None:  # zero travel: a fixed duration (no distance to drive)
             cp.Add(self.dur[t.id] == exec_ticks(self.m, t, self.m.robots[0].id))
             return
         fills: dict[str, list[cp_model.IntVar]] = {}
         for k, (role, robots) in enumerate(zip(t.roles, capable(self.m, t))):
             lits = [cp.NewBoolVar(f"x_{t.id}_{k}_{r}") for r in robots]
-            cp.Add(sum(lits) == role.count)
+            cp.Add(sum(lits) == role.count * here)
             for r, lit in zip(robots, lits):
                 fills.setdefault(r, []).append(lit)
         for r, lits in fills.items():
             p = cp.NewBoolVar(f"p_{t.id}_{r}")
             cp.Add(sum(lits) == p)  # a robot fills at most one role of a task
             self.present[(t.id, r)] = p
+            if self.energy is not None:
+                self.energy.task(t, r, p, self.dur[t.id])
+        if t.type == "recharge" and self.energy is not None:
+            return  # (it lasts until its robots are full: solve_energy)
         # The coalition works at its slowest member's pace (missions.timing.execution_time).
         cp.AddMaxEquality(self.dur[t.id], [exec_ticks(self.m, t, r) * p
                                            for (tid, r), p in self.present.items()
                                            if tid == t.id])
 
+    def _parties(self) -> None:
+        """No overlap per party (RETIRE (2)): its tasks, and the tasks they serve while the
+        server is present (the user plays the game it was reminded of)."""
+        per: dict[str, list[cp_model.IntervalVar]] = {}
+        for t in self.m.tasks:
+            for party in t.parties:
+                per.setdefault(party, []).append(self.interval[t.id])
+                if t.serves:
+                    g = t.serves
+                    per[party].append(self.cp.NewOptionalIntervalVar(
+                        self.start[g], self.dur[g], self.end[g], self.pres[t.id],
+                        f"u_{party}_{t.id}"))
+        for intervals in per.values():
+            if len(intervals) > 1:
+                self.cp.AddNoOverlap(intervals)
+
     def _robot_route(self, robot: str) -> None:
         """A circuit through the depot (node 0) and the tasks this robot may take; a task it
         does not take is skipped by its self-loop."""
-        cp, m = self.cp, self.m
+        cp, m, en = self.cp, self.m, self.energy
         mine = [t for t in m.tasks if (t.id, robot) in self.present]
         if not mine:
             return
@@ -168,6 +246,8 @@ class _Model:
             first = cp.NewBoolVar(f"a_{robot}_0_{t.id}")
             cp.Add(self.start[t.id] >= travel_ticks(m, robot, pose, m.task_start(t))
                    ).OnlyEnforceIf(first)
+            if en is not None:
+                en.arc(first, robot, None, t)
             arcs += [(0, i, first), (i, 0, cp.NewBoolVar(f"a_{robot}_{t.id}_0"))]
             for j, u in enumerate(mine, 1):
                 if i == j:
@@ -175,6 +255,8 @@ class _Model:
                 lit = cp.NewBoolVar(f"a_{robot}_{t.id}_{u.id}")
                 drive = travel_ticks(m, robot, m.task_end(t), m.task_start(u))
                 cp.Add(self.start[u.id] >= self.end[t.id] + drive).OnlyEnforceIf(lit)
+                if en is not None:
+                    en.arc(lit, robot, t, u)
                 arcs.append((i, j, lit))
         cp.AddCircuit(arcs)
 
@@ -191,17 +273,21 @@ class _Model:
                     demands.append(need)
             self.cp.AddCumulative(intervals, demands, size)
 
+    def done(self, solver: cp_model.CpSolver) -> list[Task]:
+        return [t for t in self.m.tasks if solver.BooleanValue(self.pres[t.id])]
+
     def decode(self, solver: cp_model.CpSolver) -> tuple[Scheduled, ...]:
+        """The tasks done (a skipped optional task is not in the schedule), by start time."""
         times = {t.id: (solver.Value(self.start[t.id]), solver.Value(self.end[t.id]))
-                 for t in self.m.tasks}
+                 for t in self.done(solver)}
         if self.classes is not None:
             crew = _assign_classes(self.m, times)
         else:
             crew = {t.id: tuple(r for r in self.m.robot_by_id
                                 if (t.id, r) in self.present
                                 and solver.BooleanValue(self.present[(t.id, r)]))
-                    for t in self.m.tasks}
-        order = sorted(self.m.tasks, key=lambda t: (times[t.id], t.id))
+                    for t in self.done(solver)}
+        order = sorted(self.done(solver), key=lambda t: (times[t.id], t.id))
         return tuple(Scheduled(t.id, times[t.id][0] / SCALE, times[t.id][1] / SCALE,
                                crew[t.id]) for t in order)
 
@@ -229,18 +315,30 @@ STATUS = {cp_model.OPTIMAL: "optimal", cp_model.FEASIBLE: "feasible",
           cp_model.UNKNOWN: "unknown"}
 
 
-def solve(mission: Mission, seconds: float = 30.0, workers: int = 2) -> Solution:
-    """The makespan-optimal schedule CP-SAT finds within `seconds` with `workers` threads.
-    Raises Unsolvable for a mission the model does not cover."""
+def solve(mission: Mission, seconds: float = 30.0, workers: int = 2,
+          objective: str = "makespan") -> Solution:
+    """The optimal schedule (by `objective`, one of OBJECTIVES) CP-SAT finds within `seconds`
+    with `workers` threads. `bound` is the proven bound of the objective: the makespan's
+    (seconds), or for `value` the value's. Raises Unsolvable for a mission the model does not
+    cover."""
     check_supported(mission)
     t0 = time.perf_counter()
-    model = _Model(mission)
+    model = _Model(mission, objective)
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = seconds
     solver.parameters.num_workers = workers
     status = STATUS[solver.Solve(model.cp)]
+    wall = round(time.perf_counter() - t0, 3)
     if status not in ("optimal", "feasible"):
-        return Solution(status, None, None, round(time.perf_counter() - t0, 3), ())
-    return Solution(status, solver.ObjectiveValue() / SCALE,
-                    solver.BestObjectiveBound() / SCALE, round(time.perf_counter() - t0, 3),
-                    model.decode(solver))
+        return Solution(status, None, None, wall, (), objective)
+    done = model.done(solver)
+    value = sum(t.value for t in done if t.optional)
+    recharges = sum(1 for t in done if t.type == "recharge")
+    makespan = solver.Value(model.makespan) / SCALE
+    if objective == "makespan":
+        bound = solver.BestObjectiveBound() / SCALE
+    else:  # (the value part of the weighted bound)
+        bound = math.floor(solver.BestObjectiveBound() / model.weights[0] + 1e-9) / VALUE_SCALE
+        bound = max(bound, value)
+    return Solution(status, makespan, bound, wall, model.decode(solver), objective,
+                    round(value, 6), recharges)

@@ -144,12 +144,19 @@ def test_checker_refuses_a_drive_too_short() -> None:
     assert any("cannot drive" in p for p in check_schedule(m, moved))
 
 
-def test_a_mission_with_a_recharge_is_refused_with_a_reason() -> None:
+def test_a_mission_with_a_recharge_is_solved_and_checked() -> None:
     m = random_mission(4, 3, seed=1, kinds=("dwell", "recharge"), arena=(10, 10))
-    if not any(t.type == "recharge" for t in m.tasks):
-        pytest.skip("the generator drew no recharge")
-    with pytest.raises(Unsolvable, match="recharge"):
-        solve(m, seconds=1)
+    assert any(t.type == "recharge" for t in m.tasks)
+    sol = solve(m, seconds=10, workers=1)
+    assert sol.status == "optimal" and check_schedule(m, sol.schedule) == []
+
+
+def test_idle_drain_is_refused_with_a_reason() -> None:
+    m = random_mission(4, 3, seed=1, kinds=("dwell", "recharge"), arena=(10, 10))
+    types = {n: replace(rt, battery=replace(rt.battery, idle=0.1))
+             for n, rt in m.robot_types.items()}
+    with pytest.raises(Unsolvable, match="idle"):
+        solve(replace(m, robot_types=types), seconds=1)
 
 
 # --------------------------------------------------------------------------------- CLI
@@ -176,7 +183,7 @@ def test_cli_prints_the_table_and_writes_the_json(tmp_path: Path) -> None:
     (["nope.toml"], "nope.toml: no such file"),
     ([str(ROOT / "missions" / "smoke.toml"), "--seconds", "0"], "--seconds 0"),
     ([str(ROOT / "missions" / "smoke.toml"), "--workers", "0"], "--workers 0"),
-    ([str(ROOT / "missions" / "heterogeneous.toml")], "recharge"),
+    ([str(ROOT / "missions" / "smoke.toml"), "--objective", "speed"], "--objective speed"),
 ])
 def test_cli_bad_input_exits_2_with_one_line(args: list[str], said: str) -> None:
     done = _run(*args)
