@@ -257,3 +257,6 @@ def _apart(rng: random.Random, w: float, h: float, n: int, gap: float,
         if all(math.dist(p, q) >= gap for q in [*taken, *out]):
             out.append(p)
     return out
+
+
+from .retirement import retirement_mission  # noqa: E402  (RETIRE Table 1; its own module)
