@@ -361,10 +361,17 @@ class DecisionCore:
             self.auctioneer.open(sel.task)  # the designated lead stayed silent: take the lead
 
     def _park(self) -> None:
-        """Idle and nothing to do: out of the drop zones still in use (agent.parking)."""
+        """Idle and nothing to do: where the strategy wants it to wait for its next task
+        (`Strategy.standby`), else out of the drop zones still in use (agent.parking)."""
         if not self.free() or self.waiting is not None or self.mission.zero_travel \
                 or self.body.moving or self.empty():
             return  # (`_select` may just have taken a task: its commands must stand)
+        spot = self.strategy.standby(self.now)
+        if spot is not None:
+            if spot != self._parked:
+                self._parked = spot
+                self.emit(Command(robot=self.me, kind="goto", x=spot[0], y=spot[1]))
+            return
         zones = {s.task.target for s in self.b.tasks.values()
                  if not s.achieved and s.task.target and s.task.type in ("push", "carry")}
         spot = park_spot(self.mission, self.body.pos, self._radius, zones)

@@ -138,6 +138,17 @@ class Strategy(abc.ABC):
         Asked at every decision while the robot is in a coalition."""
         return []
 
+    def standby(self, now: float) -> Point | None:
+        """Where a free robot with nothing selected should wait (None: anywhere out of the
+        way, agent.parking). A strategy that knows the robot's next task sends it there
+        ahead (planned: the schedule's travel assumes it leaves as soon as it is free)."""
+        return None
+
+    def undone(self) -> list[tuple[str, str]]:
+        """Tasks this strategy will never pursue again, each with why (planned: its plan
+        broke and it does not re-plan): a run with any cannot be achieved, and says why."""
+        return []
+
     def on_message(self, sender: str, kind: str, task: str, data: Any, now: float) -> None:
         """A message of this strategy's own from robot `sender` (what its `View.send` sent);
         the robot decides again after it."""

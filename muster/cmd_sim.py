@@ -7,6 +7,7 @@ from typing import Optional
 import typer
 
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, user_errors
+from .planned_schedule import DEFAULT_SOLVE_SECONDS, SOLVE_SECONDS_HELP
 from .sim.run import SimRequest, print_summary, run_sim
 from .strategy_cli import opt_option, opts_file_option, strategy_option
 from .strategy_cli import resolve as resolve_strategy
@@ -38,6 +39,8 @@ def register(app: typer.Typer) -> None:
             "simulated clock, so that a run stays deterministic."),
         max_time: Optional[float] = typer.Option(None, "--max-time", hidden=True,
                                                  help="The old name of --timeout."),
+        solve_seconds: float = typer.Option(DEFAULT_SOLVE_SECONDS, "--solve-seconds",
+                                            help=SOLVE_SECONDS_HELP),
         json_file: Optional[str] = typer.Option(None, "--json", help="Write the summary JSON."),
         run_dir: Optional[str] = typer.Option(None, "--run-dir",
                                               help="Where to write events.jsonl and summary "
@@ -56,7 +59,8 @@ def register(app: typer.Typer) -> None:
                              latency=latency, loss=loss, duplicate=duplicate, reorder=reorder,
                              duration_noise=duration_noise,
                              max_time=timeout if max_time is None else max_time,
-                             json_file=json_file, run_dir=run_dir)
+                             solve_seconds=solve_seconds, json_file=json_file,
+                             run_dir=run_dir)
             result, out_dir = run_sim(req)
         if not quiet:
             print_summary(result, out_dir)

@@ -49,10 +49,9 @@ def solve_file(path: str, seconds: float, workers: int) -> dict[str, Any]:
         sol = solve(mission, seconds, workers)
     except Unsolvable as exc:
         raise UsageError(f"{path}: {exc}") from None
-    return {"mission": mission.id, "makespan": sol.makespan, "status": sol.status,
-            "bound": sol.bound, "wall_seconds": sol.wall_seconds,
-            "schedule": [{"task": s.task, "start": s.start, "end": s.end,
-                          "robots": list(s.robots)} for s in sol.schedule]}
+    from .planned_schedule import report_of
+
+    return report_of(mission, sol)
 
 
 def print_report(report: dict[str, Any], console: Console) -> None:

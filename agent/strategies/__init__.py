@@ -32,6 +32,7 @@ BUILTIN: dict[str, str] = {
     "cbba": "agent.strategies.cbba",
     "pso": "agent.strategies.pso",
     "qlearn": "agent.strategies.qlearn",
+    "planned": "agent.strategies.planned",
 }
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from agent.core import DecisionCore
 from agent.events import Action, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start, \
     Tick, WakeUp, WorldObjects, WorldTask
-from agent.strategy import CoreConfig
+from agent.strategy import CoreConfig, Strategy
 from missions.model import Mission
 from monitor.events import EventLog
 from monitor.observer import Observer
@@ -91,6 +91,7 @@ class SimResult:
     events: list[dict]
     decisions: int
     path_length: dict[str, float]
+    reason: str = ""  # why a run ended unachieved ("" when achieved)
 
     def summary(self) -> dict:
         d = {k: v for k, v in self.__dict__.items() if k != "events"}
@@ -126,6 +127,7 @@ class Simulation:
         self._kills = sorted(((t, r) for r, t in o.kills), key=lambda x: (x[0], x[1]))
         self.killed: list[dict] = []
         self._achieved_at: dict[str, float] = {}
+        self._undone_cores: list[DecisionCore] | None = None  # cores whose strategy may give up
         self._setup(robot_ids)
 
     # ------------------------------------------------------------------ wiring
@@ -246,11 +248,28 @@ class Simulation:
         is achieved, nothing is left to happen, or the time limit is reached."""
         if len(self._achieved_at) == len(self.m.tasks):
             return False
+        if self._given_up() is not None:
+            return False
         t = self._next_time()
         if t is None or t > self.o.max_time:
             return False
         self._step(t)
         return True
+
+    def _given_up(self) -> str | None:
+        """Why the run can no longer be achieved, once every task underway is over: a live
+        robot's strategy will never pursue some task again (`Strategy.undone`); else None."""
+        if self._undone_cores is None:
+            self._undone_cores = [c for c in self.cores.values()
+                                  if type(c.strategy).undone is not Strategy.undone]
+        live = [c for c in self._undone_cores if c.me in self.cores]  # (killed: removed)
+        if not live or any(c.my_coalitions() for c in self.cores.values()):
+            return None
+        for c in live:
+            undone = c.strategy.undone()
+            if undone:
+                return "; ".join(f"{t}: {why}" for t, why in undone)
+        return None
 
     def kill_now(self, robot: str) -> None:
         """Kill `robot` at the current instant (as --kill does at its time)."""
@@ -268,11 +287,13 @@ class Simulation:
         makespan = max(self._achieved_at.values(), default=0.0)
         achieved = len(self._achieved_at) == n_tasks
         self.observer.flush_messages(self.net.now)
+        reason = "achieved" if achieved else (self._given_up() or "stalled or timed out")
         self.log.add(self.net.now, "run_end", achieved=achieved,
-                     makespan=round(makespan, 6) if achieved else None,
-                     reason="achieved" if achieved else "stalled or timed out")
+                     makespan=round(makespan, 6) if achieved else None, reason=reason)
         self.log.close()
-        return self._result(achieved, makespan, time.perf_counter() - self._wall0)
+        result = self._result(achieved, makespan, time.perf_counter() - self._wall0)
+        result.reason = "" if achieved else reason
+        return result
 
     def _step(self, t: float) -> None:
         self.net.deliver_due(t)

@@ -14,6 +14,7 @@ from missions.dump import dumps_mission
 
 from ..errors import UsageError
 from ..inputs import check_strategy, load_any, parse_kills
+from ..planned_schedule import DEFAULT_SOLVE_SECONDS, needed, with_schedule
 from ..strategy_cli import check_mission
 from ..timeouts import DEFAULT_SIM_TIMEOUT
 from .engine import SimOptions, SimResult, Simulation
@@ -34,6 +35,7 @@ class SimRequest:
     reorder: float = 0.0
     duration_noise: float = 0.0
     max_time: float = DEFAULT_SIM_TIMEOUT  # sim s (--timeout)
+    solve_seconds: float = DEFAULT_SOLVE_SECONDS  # planned without a schedule: solve first
     json_file: str | None = None
     run_dir: str | None = None
 
@@ -52,17 +54,27 @@ def _check(req: SimRequest) -> None:
         raise UsageError(f"--duration-noise {req.duration_noise}: expected a value in [0, 1)")
 
 
+def _say(line: str) -> None:
+    Console(stderr=True).print(line, markup=False, highlight=False)
+
+
 def run_sim(req: SimRequest) -> tuple[SimResult, Path]:
     _check(req)
     mission = load_any(req.mission, req.robots)
     kills = parse_kills(list(req.kills), mission)
-    check_mission(req.strategy, req.strategy_options, mission)  # (before the run directory)
+    options = req.strategy_options
+    if not needed(req.strategy, options):
+        check_mission(req.strategy, options, mission)  # (before the run directory)
     out = Path(req.run_dir) if req.run_dir else Path("runs") / (
         f"sim-{mission.id}-{req.seed}-{time.strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
+    # planned without a schedule: solved once, into the run directory (muster.planned_schedule)
+    options = with_schedule(req.strategy, options, mission, out / "schedule.json",
+                            req.solve_seconds, say=_say, where=req.mission)
+    check_mission(req.strategy, options, mission)
     (out / "mission.toml").write_text(dumps_mission(mission), encoding="utf-8")
     latency = (0.0, req.latency) if req.latency > 0 else 0.0
-    opts = SimOptions(strategy=req.strategy, strategy_options=req.strategy_options,
+    opts = SimOptions(strategy=req.strategy, strategy_options=options,
                       seed=req.seed, latency=latency, loss=req.loss,
                       duplicate=req.duplicate, reorder=req.reorder,
                       duration_noise=req.duration_noise, kills=kills, max_time=req.max_time)
@@ -86,5 +98,7 @@ def print_summary(r: SimResult, out_dir: Path) -> None:
     t.add_row("messages", f"{r.messages_total} ({', '.join(f'{k} {v}' for k, v in r.messages.items())})")
     t.add_row("robots killed", ", ".join(f"{k['robot']}@{k['at']:g}" for k in r.killed) or "-")
     t.add_row("reallocations", str(r.reallocations))
+    if not r.achieved and r.reason:
+        t.add_row("why not achieved", r.reason)
     c.print(t)
     c.print(f"run directory: {out_dir}  (muster report {out_dir} --check)")

@@ -4,6 +4,9 @@ invariants hold on the event log so far, and at the end every invariant holds.""
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
+
 import pytest
 from agent.strategies import BUILTIN
 from hypothesis import HealthCheck, settings
@@ -14,8 +17,10 @@ from agent.strategies.dptss import DptssOptions
 from agent.strategy import CoreConfig
 from missions.generate import random_mission
 from monitor.invariants import check
+from muster.planned_schedule import with_schedule
 from muster.sim.engine import SimOptions, Simulation
 
+_SCHEDULES = tempfile.TemporaryDirectory(prefix="muster-stateful-")
 CFG = CoreConfig(status_period=0.0, status_on_change=False)
 FEW_PASSES = DptssOptions(initial_passes=20, repair_passes=4)
 SAFETY = ("achieved-once", "achieved-kept", "single-coalition")
@@ -30,8 +35,12 @@ class Team(RuleBasedStateMachine):
                 dup=st.sampled_from([0.0, 0.1]), reorder=st.sampled_from([0.0, 0.1]))
     def setup(self, seed, tasks, robots, strategy, latency, dup, reorder):
         self.mission = random_mission(tasks, robots, seed=seed)
+        options = FEW_PASSES if strategy == "dptss" else None
+        if strategy == "planned":  # (its schedule solved first, as muster sim does)
+            options = with_schedule(strategy, None, self.mission,
+                                    Path(_SCHEDULES.name) / f"{seed}-{tasks}-{robots}.json", 5.0)
         self.sim = Simulation(self.mission, SimOptions(
-            strategy=strategy, strategy_options=FEW_PASSES if strategy == "dptss" else None,
+            strategy=strategy, strategy_options=options,
             seed=seed, latency=(0.0, latency), duplicate=dup,
             reorder=reorder, max_time=3000.0, config=CFG))
         self.sim.start()

@@ -5,6 +5,9 @@ the run's invariants, and give the same run for the same seed."""
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
+
 import pytest
 
 from agent import strategies
@@ -15,6 +18,7 @@ from missions.generate import random_mission
 from missions.loader import load_mission
 from missions.psplib import parse_sm, suite_dir, to_mission
 from monitor.invariants import check
+from muster.planned_schedule import with_schedule
 from muster.sim.engine import SimOptions, Simulation, simulate
 from protocol.messages import Award
 from tests.agent import polite_strategy, toy_strategy  # noqa: F401 (register "polite", "first")
@@ -30,8 +34,24 @@ MISSIONS = {
 }
 
 
+# `planned` needs muster solve's schedule of the mission: solved once per mission (as muster
+# sim does when given none), so it runs the same missions by the same checks as the others.
+_SCHEDULES = tempfile.TemporaryDirectory(prefix="muster-contract-")
+_solved: dict[str, object] = {}
+
+
+def options_for(strategy: str, mission_name: str, mission, options: object) -> object:
+    if strategy != "planned" or options is not None:
+        return options
+    if mission_name not in _solved:
+        dest = Path(_SCHEDULES.name) / f"{mission_name}.json"
+        _solved[mission_name] = with_schedule("planned", None, mission, dest, 20.0)
+    return _solved[mission_name]
+
+
 def run(strategy: str, mission_name: str, seed: int = 1, options: object = None):
     mission = MISSIONS[mission_name]()
+    options = options_for(strategy, mission_name, mission, options)
     return mission, simulate(mission, SimOptions(strategy=strategy, strategy_options=options,
                                                  seed=seed, config=FAST, max_time=5000.0))
 
@@ -145,7 +165,9 @@ def test_a_core_drops_another_strategys_messages_and_a_body_that_does_not_unpack
     assert not [a for a in out if isinstance(getattr(a, "body", None), Extension)]
 
 
-@pytest.mark.parametrize("strategy", strategies.names())
+# planned does not: a failed task stays undone by design (execution monitoring, no
+# re-planning; tests/agent/test_planned_strategy.py holds it to that instead).
+@pytest.mark.parametrize("strategy", [n for n in strategies.names() if n != "planned"])
 def test_a_robot_penalised_for_a_task_nobody_else_can_do_takes_it_again(strategy):
     """The failure penalty puts the others first; it must not leave a task nobody else can do
     undone for ever (a stall the watchdog gave up on, and the robot is the last able one)."""

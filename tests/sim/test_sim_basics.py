@@ -11,6 +11,7 @@ from agent.strategy import CoreConfig
 from missions.loader import load_mission
 from missions.psplib import DATA_DIR, parse_sm, to_mission
 from monitor.invariants import check
+from muster.planned_schedule import with_schedule
 from muster.sim.engine import SimOptions, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,9 +24,11 @@ def psplib(name: str):
 
 
 @pytest.mark.parametrize("strategy", list(BUILTIN))
-def test_smoke_mission_is_achieved(strategy):
+def test_smoke_mission_is_achieved(strategy, tmp_path):
     m = load_mission(ROOT / "missions/smoke.toml")
-    r = simulate(m, SimOptions(strategy=strategy))
+    # (planned follows muster solve's schedule: solved first, as muster sim does)
+    opts = with_schedule(strategy, None, m, tmp_path / "schedule.json", 20.0)
+    r = simulate(m, SimOptions(strategy=strategy, strategy_options=opts))
     assert r.achieved, r.tasks
     assert check(r.events, m) == []
 
