@@ -17,6 +17,7 @@ def register(app: typer.Typer) -> None:
     from . import bench_compare; bench_compare.register(bench_app)  # noqa: E702
     from . import bench_core; bench_core.register(bench_app)  # noqa: E702
     from . import bench_failover; bench_failover.register(bench_app)  # noqa: E702
+    from . import bench_noise; bench_noise.register(bench_app)  # noqa: E702
     from . import bench_quality; bench_quality.register(bench_app)  # noqa: E702
     from . import bench_rtt; bench_rtt.register(bench_app)  # noqa: E702
     from . import bench_scale; bench_scale.register(bench_app)  # noqa: E702

@@ -66,6 +66,7 @@ class SimOptions:
     duplicate: float = 0.0
     reorder: float = 0.0
     duration_noise: float = 0.0
+    travel_noise: float = 0.0  # each robot drives at speed x U(1-x, 1+x), unknown to it
     kills: tuple[tuple[str, float], ...] = ()  # (robot, sim time)
     max_time: float = 1e6  # sim seconds; the run stops unachieved past this
     config: CoreConfig = field(default_factory=CoreConfig)
@@ -108,7 +109,8 @@ class Simulation:
         o = self.o
         self.net = MemoryNetwork(seed=o.seed, latency=o.latency, loss=o.loss,
                                  duplicate=o.duplicate, reorder=o.reorder)
-        self.world = KinematicWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
+        self.world = KinematicWorld(mission, seed=o.seed, duration_noise=o.duration_noise,
+                                    travel_noise=o.travel_noise)
         self.log = EventLog(event_log)
         robot_ids = tuple(r.id for r in mission.robots)
         self.observer = Observer(self.log, robot_ids)

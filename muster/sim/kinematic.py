@@ -10,7 +10,9 @@ This module moves the bodies (commands, motion, items, boarding) and keeps the c
 task type means physically is its handler's (`muster.sim.kinematic_tasks`).
 
 Actual durations may differ from the nominal ones (`duration_noise`): each task's work takes
-nominal x a factor drawn once per task, which the robots never see in advance.
+nominal x a factor drawn once per task, which the robots never see in advance. Travel may
+differ too (`travel_noise`): each robot drives at its type's speed x a factor drawn once per
+robot (from a source of its own, so the duration factors of a seed stay what they were).
 """
 
 from __future__ import annotations
@@ -35,13 +37,18 @@ CommandHandler = Callable[[SimBody, Command, str], None]
 
 
 class KinematicWorld:
-    def __init__(self, mission: Mission, *, seed: int = 0, duration_noise: float = 0.0):
+    def __init__(self, mission: Mission, *, seed: int = 0, duration_noise: float = 0.0,
+                 travel_noise: float = 0.0):
         self.m = mission
         rng = random.Random(seed)
+        drive = random.Random(f"{seed}:travel")
         self.bodies: dict[str, SimBody] = {}
         for r in mission.robots:
             rt = mission.robot_types[r.type]
-            self.bodies[r.id] = SimBody(r.id, (r.pose[0], r.pose[1]), rt.battery.capacity, rt.speed)
+            speed = rt.speed
+            if travel_noise > 0:
+                speed *= max(0.05, 1.0 + drive.uniform(-travel_noise, travel_noise))
+            self.bodies[r.id] = SimBody(r.id, (r.pose[0], r.pose[1]), rt.battery.capacity, speed)
         self.items: dict[str, Point] = {i.id: i.pos for i in mission.items}
         self.holder: dict[str, str] = {}
         self.boxes: dict[str, Point] = {b.id: b.pos for b in mission.boxes}
