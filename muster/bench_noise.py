@@ -99,9 +99,9 @@ def verdict(results: list[dict]) -> str:
             continue
         da, db = (a - pa) / pa * 100, (b - pb) / pb * 100
         win = "beats" if db < 0 else "does not beat"
-        trend = "closes in" if db < da else "falls behind"
+        trend = "gains on" if db < da else "loses ground to"
         said.append(f"{s} {win} planned at noise {hi:g} ({b:.2f} vs {pb:.2f} s, {db:+.1f} %; "
-                    f"{da:+.1f} % at {lo:g}: it {trend} as noise grows)")
+                    f"{da:+.1f} % at {lo:g}: it {trend} planned as noise grows)")
     return "; ".join(said)
 
 

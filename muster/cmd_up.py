@@ -7,6 +7,7 @@ from typing import Optional
 import typer
 
 from .errors import user_errors
+from .planned_schedule import DEFAULT_SOLVE_SECONDS, SOLVE_SECONDS_HELP
 from .strategy_cli import opt_option, opts_file_option, strategy_option
 from .strategy_cli import resolve as resolve_strategy
 from .timeouts import DEFAULT_TIMEOUT
@@ -59,6 +60,8 @@ def up(
         False, "--secure", help="Per-process credentials (random passwords, 0600, in "
         "<run>/secure/) and the mission's generated ACL on the run's router: each process "
         "may put only under its own keys (deploy/README.md). Not with --router or --fault."),
+    solve_seconds: float = typer.Option(DEFAULT_SOLVE_SECONDS, "--solve-seconds",
+                                        help=SOLVE_SECONDS_HELP),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Tracebacks on errors."),
 ) -> None:
     """Launch a mission locally: router, monitor, world and one agent process per robot.
@@ -82,7 +85,7 @@ def up(
                         kills=tuple(kill), timeout=timeout or None, router=router,
                         ready_timeout=ready_timeout, journal=journal,
                         stall_timeout=stall_timeout, faults=tuple(fault), listen=listen,
-                        agent_nice=agent_nice, secure=secure)
+                        agent_nice=agent_nice, secure=secure, solve_seconds=solve_seconds)
         outcome = Launcher(req).run()
     print_outcome(outcome)
     raise typer.Exit(outcome.exit_code)

@@ -20,7 +20,7 @@ import logging
 import shutil
 import signal
 import time
-from dataclasses import KW_ONLY, dataclass
+from dataclasses import KW_ONLY, dataclass, replace
 from pathlib import Path
 
 from missions.dump import dumps_mission
@@ -33,6 +33,7 @@ from protocol.zenoh_bus import ZenohBus
 from .children import Child, NotReady, endpoint_free, free_endpoint, muster_argv, spawn, stop_groups
 from .errors import EXIT_NOT_ACHIEVED, EXIT_OK, UsageError
 from .inputs import check_strategy, load_any, parse_kills
+from .planned_schedule import DEFAULT_SOLVE_SECONDS, PlanWatch, needed, with_schedule
 from .progress import make_progress
 from .resources import UsageLog
 from .run_summary import KillRecord, run_summary
@@ -78,6 +79,7 @@ class UpRequest:
     listen: str | None = None  # the run's router also listens here, for outside tools
     agent_nice: int = 5  # agents' CPU priority below the router's, world's and monitor's
     secure: bool = False  # per-process credentials and the mission's ACL (muster.secure_run)
+    solve_seconds: float = DEFAULT_SOLVE_SECONDS  # planned without a schedule: solve first
 
 
 @dataclass
@@ -128,6 +130,21 @@ class Launcher:
         self.started_wall: float | None = None  # unix s, when the world came up
         self.usage = UsageLog()
         self._out = out
+        self.plan_watch = self._planned_schedule()
+
+    def _planned_schedule(self) -> PlanWatch | None:
+        """planned: its schedule (solved into the run directory when none was given, every
+        agent handed the file) and the watch that ends the run once the plan broke."""
+        req = self.req
+        if req.strategy != "planned":
+            return None
+        options = with_schedule(req.strategy, req.strategy_options, self.mission,
+                                self.rd.path / "schedule.json", req.solve_seconds,
+                                say=self._say, where=req.mission)
+        if options is not req.strategy_options:
+            self.req = replace(req, strategy_options=options)
+            check_mission(req.strategy, options, self.mission)
+        return PlanWatch(options.schedule, self.mission)
 
     # ------------------------------------------------------------------ input
 
@@ -155,7 +172,8 @@ class Launcher:
             raise UsageError("--secure starts its own router with the mission's ACL: not with "
                              "--router, nor with --fault (its tools hold no credentials yet)")
         mission = load_any(req.mission, req.robots)
-        check_mission(req.strategy, req.strategy_options, mission)
+        if not needed(req.strategy, req.strategy_options):  # (else: once it is solved)
+            check_mission(req.strategy, req.strategy_options, mission)
         return mission
 
     def _write_mission(self) -> None:
@@ -354,6 +372,9 @@ class Launcher:
         if self.req.timeout is not None and \
                 time.monotonic() - self.t_launch > self.req.timeout:
             return f"timeout after {self.req.timeout:g} s (--timeout)"
+        if self.plan_watch is not None and (why := self.plan_watch.broken(w)):
+            self.wall_end = time.monotonic()
+            return f"not achievable as planned: {why}"
         if self.stall_bound > 0 and w.stalled_for() > self.stall_bound:
             self.wall_end = time.monotonic()
             return (f"stalled: no task started, advanced or achieved for "

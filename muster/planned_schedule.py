@@ -82,3 +82,29 @@ def with_schedule(strategy: str, options: Any, mission: Mission, dest: Path,
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     return dataclasses.replace(options, schedule=str(dest.resolve()))
+
+
+class PlanWatch:
+    """`muster up`'s execution monitoring of planned, from what the supervisor hears: once a
+    task's planned robot is lost and nothing is being executed any more, the run cannot be
+    achieved (nobody re-plans) and ends, saying why; the robots judge it the same way
+    (agent.strategies.planned.blocked_why). A task given up is left to the stall bound, whose
+    line names who gave it up."""
+
+    def __init__(self, schedule: str, mission: Mission) -> None:
+        from agent.strategies.planned import load_plan
+
+        self.plan = load_plan(schedule, mission)
+
+    def broken(self, watch: Any) -> str | None:
+        """Why the run can no longer be achieved (None: it still can), from a
+        muster.watch.RunWatch: its robots alive, tasks achieved and coalitions."""
+        from agent.strategies.planned import blocked_why
+
+        if any(not c.closed for c in watch.observer.coalitions.values()):
+            return None  # (what is underway finishes first, as in muster sim)
+        # (a robot not up yet is not lost: only one seen alive and gone since)
+        alive = {r for r in self.plan.sequence if r in watch.alive or r not in watch.first_alive}
+        why = [f"{t}: {w}" for t in self.plan.robots if t not in watch.achieved
+               and (w := blocked_why(self.plan, t, alive))]
+        return "; ".join(why) or None

@@ -107,6 +107,18 @@ def _parse(path: str, p: Path, mission: Mission) -> Plan:
     return Plan(robots, sequence)
 
 
+def blocked_why(plan: Plan, task: str, alive: set[str], gave_up: set[str] = frozenset()
+                ) -> str | None:
+    """Why `task` can no longer be done as `plan` says (a planned member lost, or a member gave
+    it up), or None. The robots and `muster up`'s supervisor judge it alike."""
+    lost = [r for r in plan.robots[task] if r not in alive]
+    if lost:
+        return f"planned robot {lost[0]} lost"
+    if gave_up:
+        return f"failed (given up by {' '.join(sorted(gave_up))})"
+    return None
+
+
 class Planned(Strategy):
     name = "planned"
 
@@ -128,12 +140,7 @@ class Planned(Strategy):
         """Why `task` can never be done as planned (None: it still can): execution
         monitoring reports, it does not repair."""
         b = self.view.beliefs
-        lost = [r for r in self.plan.robots[task] if r not in b.alive]
-        if lost:
-            return f"planned robot {lost[0]} lost"
-        if b.tasks[task].penalized:
-            return f"failed (given up by {' '.join(sorted(b.tasks[task].penalized))})"
-        return None
+        return blocked_why(self.plan, task, b.alive, b.tasks[task].penalized)
 
     def due(self, task: str) -> bool:
         """Its predecessors are achieved and every planned member is at it in its part."""

@@ -24,6 +24,7 @@ _SCHEDULES = tempfile.TemporaryDirectory(prefix="muster-stateful-")
 CFG = CoreConfig(status_period=0.0, status_on_change=False)
 FEW_PASSES = DptssOptions(initial_passes=20, repair_passes=4)
 SAFETY = ("achieved-once", "achieved-kept", "single-coalition")
+PLANNED_EXEMPT = ("freed-reassigned", "feasible-achieved")
 
 
 class Team(RuleBasedStateMachine):
@@ -71,7 +72,14 @@ class Team(RuleBasedStateMachine):
         while self.sim.step():
             pass
         result = self.sim.finish()
-        assert check(result.events, self.mission) == []
+        bad = check(result.events, self.mission)
+        if self.sim.o.strategy == "planned":
+            # planned re-plans nothing by design: a task a death freed stays undone (the two
+            # liveness invariants that say otherwise do not apply), and the run says why
+            bad = [v for v in bad if v.invariant not in PLANNED_EXEMPT]
+            if not result.achieved:
+                assert "planned robot" in result.reason and result.killed, result.reason
+        assert bad == []
         if not result.killed:
             assert result.achieved
 

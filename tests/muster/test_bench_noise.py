@@ -41,10 +41,10 @@ def test_the_verdict_follows_the_numbers():
         return {"strategy": s, "noise": x, "makespan": {"mean": m, "stdev": 0.0}}
     wins = verdict([row("dptss", 0.0, 110), row("dptss", 0.5, 120),
                     row("planned", 0.0, 100), row("planned", 0.5, 130)])
-    assert wins.startswith("dptss beats planned at noise 0.5") and "closes in" in wins
+    assert wins.startswith("dptss beats planned at noise 0.5") and "gains on planned" in wins
     loses = verdict([row("dptss", 0.0, 110), row("dptss", 0.5, 150),
                      row("planned", 0.0, 100), row("planned", 0.5, 120)])
-    assert loses.startswith("dptss does not beat planned") and "falls behind" in loses
+    assert loses.startswith("dptss does not beat planned") and "loses ground to planned" in loses
 
 
 def test_travel_noise_changes_the_drives_and_keeps_a_seed_deterministic():
