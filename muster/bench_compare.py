@@ -19,6 +19,7 @@ What runs is planned and checked in `muster.bench_compare_plan`; the plot is dra
 
 from __future__ import annotations
 
+import tempfile
 import time
 from pathlib import Path
 from typing import Any, Optional
@@ -38,6 +39,7 @@ from .bench_quality import BENCH_CONFIG, Instance, deviation_pct
 from .bench_runs import run_all
 from .errors import user_errors
 from .inputs import load_any
+from .planned_schedule import DEFAULT_SOLVE_SECONDS, per_case_options
 from .sim.engine import SimOptions, simulate
 from .strategy_cli import as_dict
 from .timeouts import DEFAULT_SIM_TIMEOUT
@@ -72,10 +74,16 @@ def run_case(args: tuple[Instance, str, Any, int]) -> dict:
 
 def run_plan(plan: Plan, console: Console) -> list[dict]:
     """Every run, case by case and seed by seed, all strategies in a row: stopped half-way,
-    what ran still compares the strategies on the same cases."""
-    work = [(c, name, opts, s) for c in plan.cases for s in plan.seeds
-            for name, opts in plan.strategies]
-    return run_all(run_case, work, plan.jobs, console, "compare", _last)
+    what ran still compares the strategies on the same cases. planned follows each mission's
+    schedule, solved once before the runs (muster.planned_schedule)."""
+    with tempfile.TemporaryDirectory(prefix="muster-compare-") as tmp:
+        opts = per_case_options(plan.cases, plan.strategies,
+                                plan.solve_seconds or DEFAULT_SOLVE_SECONDS, Path(tmp),
+                                lambda line: console.print(line, markup=False,
+                                                           highlight=False))
+        work = [(c, name, opts[(c.name, name)], s) for c in plan.cases for s in plan.seeds
+                for name, _ in plan.strategies]
+        return run_all(run_case, work, plan.jobs, console, "compare", _last)
 
 
 def _last(row: dict) -> str:
@@ -175,7 +183,9 @@ def register(bench_app: typer.Typer) -> None:
                                             "mission once with muster solve (CP-SAT, this "
                                             "time limit) and measure gap_pct against its "
                                             "makespan; 0 (default): off. PSPLIB instances "
-                                            "keep their published optimum."),
+                                            "keep their published optimum. planned's "
+                                            "schedules are solved with this limit too "
+                                            f"(0: {DEFAULT_SOLVE_SECONDS:g} s)."),
     ) -> None:
         """Run several strategies on the same missions and seeds in muster sim and compare
         achieved rate, makespan, gap to the optimum, distance, messages and wall time.

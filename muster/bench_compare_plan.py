@@ -32,6 +32,7 @@ class Plan:
     jobs: int = 1  # worker processes
     # instance -> what its gap is measured against (muster.bench_compare_solve.reference)
     references: dict[str, dict] = field(default_factory=dict)
+    solve_seconds: float = 0.0  # --solve-seconds (0: off; planned's solve then takes the default)
 
 
 def builtin_strategies() -> list[str]:
@@ -139,4 +140,4 @@ def make_plan(mission: str | None, suite: str | None, strategies: str | None,
         d, cases = suite_cases(str(suite), limit)
         target, k = {"suite": str(d)}, SUITE_RUNS if runs is None else runs
     cases, refs = with_references(cases, solve_seconds)
-    return Plan(target, cases, chosen, list(range(seed, seed + k)), jobs, refs)
+    return Plan(target, cases, chosen, list(range(seed, seed + k)), jobs, refs, solve_seconds)

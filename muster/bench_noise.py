@@ -30,7 +30,7 @@ from .bench_output import mean, num, plot_path, plural, write_report
 from .bench_runs import run_all
 from .errors import UsageError, user_errors
 from .inputs import load_any
-from .planned_schedule import DEFAULT_SOLVE_SECONDS, needed, with_schedule
+from .planned_schedule import DEFAULT_SOLVE_SECONDS, per_case_options
 from .sim.engine import SimOptions, simulate
 from .timeouts import DEFAULT_SIM_TIMEOUT
 
@@ -105,26 +105,12 @@ def verdict(results: list[dict]) -> str:
     return "; ".join(said)
 
 
-def solve_schedules(cases: list, strategies: list[tuple[str, Any]], seconds: float,
-                    where: Path, console: Console) -> dict[tuple[str, str], Any]:
-    """Each strategy's options per mission: planned's with the mission's schedule (solved
-    once, on the estimates), the others' as given."""
-    out: dict[tuple[str, str], Any] = {}
-    for c in cases:
-        mission = load_any(c.path)
-        for name, opts in strategies:
-            out[(c.name, name)] = with_schedule(
-                name, opts, mission, where / f"{c.name}.schedule.json", seconds,
-                say=lambda line: console.print(line, markup=False, highlight=False),
-                where=c.path) if needed(name, opts) else opts
-    return out
-
-
 def noise_bench(cases: list, strategies: list[tuple[str, Any]], levels: list[float],
                 runs: int, seed: int, jobs: int, solve_seconds: float,
                 schedules_dir: Path, console: Console) -> dict:
     t0 = time.perf_counter()
-    opts = solve_schedules(cases, strategies, solve_seconds, schedules_dir, console)
+    opts = per_case_options(cases, strategies, solve_seconds, schedules_dir,
+                            lambda line: console.print(line, markup=False, highlight=False))
     work = [(c.name, c.path, name, opts[(c.name, name)], x, seed + k)
             for c in cases for x in levels for k in range(runs) for name, _ in strategies]
     rows = run_all(run_one, work, jobs, console, "noise", _last)

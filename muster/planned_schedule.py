@@ -84,6 +84,22 @@ def with_schedule(strategy: str, options: Any, mission: Mission, dest: Path,
     return dataclasses.replace(options, schedule=str(dest.resolve()))
 
 
+def per_case_options(cases: list, strategies: list[tuple[str, Any]], seconds: float,
+                     where: Path, say: Say | None = None) -> dict[tuple[str, str], Any]:
+    """A bench's options per (case name, strategy): planned's with its case's schedule
+    (each mission solved once, on the estimates, into `where`), the others' as given. `cases`
+    have `name` and `path` (muster.bench_quality.Instance)."""
+    from .inputs import load_any
+
+    out: dict[tuple[str, str], Any] = {}
+    for c in cases:
+        for name, opts in strategies:
+            out[(c.name, name)] = with_schedule(
+                name, opts, load_any(c.path), where / f"{c.name}.schedule.json", seconds,
+                say=say, where=c.path) if needed(name, opts) else opts
+    return out
+
+
 class PlanWatch:
     """`muster up`'s execution monitoring of planned, from what the supervisor hears: once a
     task's planned robot is lost and nothing is being executed any more, the run cannot be

@@ -35,10 +35,11 @@ from missions.roles import first_role
 from ..beliefs import OpenAuction
 from ..classify import can_fill
 from ..coalition import robot_sort_key
+from ..execution import PUSH_STANDOFF
 from ..strategy import BidDecision, Selection, Strategy
 from . import StrategySpec, Unsupported
 
-STANDBY_CLEAR = 0.3  # m between a waiting robot and the box it will push (not pushing it early)
+STANDBY_CLEAR = 0.3  # m further back than a pusher's spot: waiting, it does not touch the box
 
 
 @dataclass(frozen=True)
@@ -191,16 +192,20 @@ class Planned(Strategy):
         v = self.view
         t = v.mission.task_by_id[task]
         goal = v.mission.task_start(t)
-        gap = 0.0
         if t.type == "push" and t.object:
+            # Behind the box, opposite where it goes (as agent.execution's approach point),
+            # a little further back: the pushers wait on the right side without touching it.
             box = v.mission.box(t.object)
-            gap = max(box.size) / 2 + v.mission.robot_type(v.me).radius + STANDBY_CLEAR
+            end = v.mission.task_end(t)
+            dx, dy = goal[0] - end[0], goal[1] - end[1]
+            n = math.hypot(dx, dy) or 1.0
+            off = (max(box.size) / 2 + v.mission.robot_type(v.me).radius + PUSH_STANDOFF
+                   + STANDBY_CLEAR)
+            goal = (goal[0] + dx / n * off, goal[1] + dy / n * off)
         x, y = v.body.pos
-        d = math.hypot(goal[0] - x, goal[1] - y)
-        if d <= gap + 1e-6:
+        if math.hypot(goal[0] - x, goal[1] - y) <= 1e-6:
             return None
-        f = (d - gap) / d
-        return (round(x + (goal[0] - x) * f, 6), round(y + (goal[1] - y) * f, 6))
+        return (round(goal[0], 6), round(goal[1], 6))
 
     def undone(self) -> list[tuple[str, str]]:
         """The tasks of the plan that can no longer be done, each with why (for a report)."""

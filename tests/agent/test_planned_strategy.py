@@ -37,13 +37,13 @@ def test_planned_reproduces_the_schedule_when_nothing_deviates(name, tmp_path):
     assert r.achieved and check(r.events, mission) == []
     planned = {s["task"]: sorted(s["robots"]) for s in report["schedule"]}
     assert {t["id"]: sorted(t["coalition"]) for t in r.tasks} == planned
-    # The solver rounds every duration and drive up to 1/100 s (so at most 0.01 s per task
-    # on a path of them), and it measures a push's drive to the box's centre, where the sim's
-    # pushers start at its edge (up to a second earlier per push: smoke 27.96 against 28.47,
-    # heavy-boxes 66.99 against 68.62 s). The run is never slower than the plan, and within
-    # 5 % of it.
+    # Within 5 % of the plan, either way. The solver rounds every duration and drive up to
+    # 1/100 s, and measures a push's drive to the box's centre, where the sim's pushers stand
+    # behind its face (a shorter drive; a longer one when the box is in the way), and CP-SAT
+    # may return any of several optimal schedules (two workers): measured smoke 27.96 against
+    # 28.47 s, heavy-boxes 66.82 and 68.02 against 68.62 s for two of its optima.
     span = report["makespan"]
-    assert span * 0.95 <= r.makespan <= span + 0.01 * len(mission.tasks)
+    assert abs(r.makespan - span) <= 0.05 * span
 
 
 def test_a_lost_planned_robot_leaves_its_tasks_undone_and_the_run_says_why(tmp_path):
