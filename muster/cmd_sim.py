@@ -34,6 +34,9 @@ def register(app: typer.Typer) -> None:
         duration_noise: float = typer.Option(0.0, "--duration-noise",
                                              help="Actual durations = nominal x U(1-x, 1+x), "
                                                   "unknown to the robots."),
+        travel_noise: float = typer.Option(0.0, "--travel-noise",
+                                           help="Each robot drives at its speed x U(1-x, "
+                                                "1+x), drawn once per robot, unknown to it."),
         timeout: float = typer.Option(
             DEFAULT_SIM_TIMEOUT, "--timeout", help="Give up after S sim seconds (exit 1): the "
             "simulated clock, so that a run stays deterministic."),
@@ -57,7 +60,7 @@ def register(app: typer.Typer) -> None:
             req = SimRequest(mission=mission, robots=robots, strategy=name,
                              strategy_options=options, seed=seed, kills=tuple(kill),
                              latency=latency, loss=loss, duplicate=duplicate, reorder=reorder,
-                             duration_noise=duration_noise,
+                             duration_noise=duration_noise, travel_noise=travel_noise,
                              max_time=timeout if max_time is None else max_time,
                              solve_seconds=solve_seconds, json_file=json_file,
                              run_dir=run_dir)

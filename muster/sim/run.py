@@ -34,6 +34,7 @@ class SimRequest:
     duplicate: float = 0.0
     reorder: float = 0.0
     duration_noise: float = 0.0
+    travel_noise: float = 0.0
     max_time: float = DEFAULT_SIM_TIMEOUT  # sim s (--timeout)
     solve_seconds: float = DEFAULT_SOLVE_SECONDS  # planned without a schedule: solve first
     json_file: str | None = None
@@ -52,6 +53,8 @@ def _check(req: SimRequest) -> None:
         raise UsageError(f"--timeout {req.max_time:g}: expected sim seconds > 0")
     if not 0.0 <= req.duration_noise < 1.0:
         raise UsageError(f"--duration-noise {req.duration_noise}: expected a value in [0, 1)")
+    if not 0.0 <= req.travel_noise < 1.0:
+        raise UsageError(f"--travel-noise {req.travel_noise}: expected a value in [0, 1)")
 
 
 def _say(line: str) -> None:
@@ -77,7 +80,8 @@ def run_sim(req: SimRequest) -> tuple[SimResult, Path]:
     opts = SimOptions(strategy=req.strategy, strategy_options=options,
                       seed=req.seed, latency=latency, loss=req.loss,
                       duplicate=req.duplicate, reorder=req.reorder,
-                      duration_noise=req.duration_noise, kills=kills, max_time=req.max_time)
+                      duration_noise=req.duration_noise, travel_noise=req.travel_noise,
+                      kills=kills, max_time=req.max_time)
     result = Simulation(mission, opts, event_log=out / "events.jsonl").run()
     summary = result.summary()
     (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
