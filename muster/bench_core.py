@@ -31,6 +31,7 @@ from missions.generate import random_mission
 
 from .errors import UsageError, user_errors
 from . import inputs
+from .planned_schedule import refuse_unsolved
 from .sim.engine import SimOptions, Simulation
 from .strategy_cli import argv as strategy_argv
 from .strategy_cli import as_dict, opt_option, opts_file_option, strategy_option
@@ -183,6 +184,7 @@ def register(bench_app: typer.Typer) -> None:
         """
         with user_errors():
             strategy, options = resolve_strategy(strategy, strategy_opt, strategy_opts)
+            refuse_unsolved("core", [(strategy, options)])
             sizes = parse_sizes(robots)
             if tasks_per_robot < 1 or (tasks is not None and tasks < 1):
                 raise UsageError("--tasks-per-robot and --tasks: expected positive numbers")

@@ -40,6 +40,7 @@ from . import bench_runs
 from .bench_eta import about, expected_line, failover_minutes, up_run_minutes
 from .errors import UsageError, user_errors
 from .inputs import load_any
+from .planned_schedule import refuse_unsolved
 from .sim.engine import SimOptions, simulate
 from .strategy_cli import opt_option, opts_file_option, record, strategy_option
 from .strategy_cli import resolve as resolve_strategy
@@ -201,6 +202,7 @@ def register(bench_app: typer.Typer) -> None:
         """
         with user_errors():
             strategy, options = resolve_strategy(strategy, strategy_opt, strategy_opts)
+            refuse_unsolved("failover", [(strategy, options)])
             if runs < 1 or robots < 2:
                 raise UsageError("--runs must be at least 1 and --robots at least 2")
             if not 0.0 < kill_fraction <= 1.0:

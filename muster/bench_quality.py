@@ -12,6 +12,7 @@ import json
 import os
 import re
 import statistics
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,7 @@ from missions.psplib import SUITES, load_optimum_table, parse_sm, suite_dir, to_
 from .bench_eta import expected_line, quality_minutes
 from .bench_runs import run_all
 from .errors import UsageError, user_errors
+from .planned_schedule import DEFAULT_SOLVE_SECONDS, per_case_options
 from .strategy_cli import opt_option, opts_file_option, record, strategy_option
 from .strategy_cli import resolve as resolve_strategy
 from .sim.engine import SimOptions, simulate
@@ -95,8 +97,13 @@ def run_suite(suite: Path, table: Path | None, strategy: str, limit: int | None,
               seed: int, console: Console, options: object = None) -> dict:
     insts = instances(suite, table, limit)
     t0 = time.perf_counter()
-    work = [(i, strategy, options, seed) for i in insts]
-    results = run_all(run_one, work, jobs, console, f"{suite.name} {strategy}", _last)
+    with tempfile.TemporaryDirectory(prefix="muster-quality-") as tmp:
+        # planned follows each instance's muster solve schedule, solved once before its run
+        opts = per_case_options(insts, [(strategy, options)], DEFAULT_SOLVE_SECONDS,
+                                Path(tmp), lambda line: console.print(line, markup=False,
+                                                                      highlight=False))
+        work = [(i, strategy, opts[(i.name, strategy)], seed) for i in insts]
+        results = run_all(run_one, work, jobs, console, f"{suite.name} {strategy}", _last)
     wall = time.perf_counter() - t0
     devs = [r["deviation_pct"] for r in results if r["deviation_pct"] is not None]
     return {

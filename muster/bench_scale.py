@@ -41,6 +41,7 @@ from monitor.latency import allocation_latencies, award_latencies, percentile
 from . import inputs
 from .bench_eta import about, expected_line, scale_minutes, up_run_minutes
 from .errors import UsageError, user_errors
+from .planned_schedule import refuse_unsolved
 from .sim.engine import SimOptions, simulate
 from .bench_runs import up_argv
 from .strategy_cli import opt_option, opts_file_option, record, strategy_option
@@ -221,6 +222,7 @@ def register(bench_app: typer.Typer) -> None:
         """
         with user_errors():
             strategy, options = resolve_strategy(strategy, strategy_opt, strategy_opts)
+            refuse_unsolved("scale", [(strategy, options)])
             sizes = parse_sizes(robots)
             if not speed > 0:
                 raise UsageError(f"--speed must be > 0, got {speed}")

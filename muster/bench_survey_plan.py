@@ -11,6 +11,7 @@ from .bench_compare_plan import parse_strategies, resolve_all
 from .bench_eta import expected_line, survey_minutes
 from .bench_output import plural
 from .errors import UsageError
+from .planned_schedule import refuse_unsolved
 
 ROBOTS, SUBTASKS, RUNS = 50, 5, 5  # SURVEY §3: 50 robots, T = {t1..t5}
 # The survey's five approaches (§3.1-§3.4, and DEMIR-CF's DPTSS beside them); a name not
@@ -43,6 +44,7 @@ def make_plan(robots: int, subtasks: int, runs: int, seed: int, strategies: str 
     _at_least("--runs", runs, 1)
     _at_least("--jobs", jobs, 1)
     chosen = resolve_all(parse_strategies(strategies or DEFAULT_STRATEGIES), opts_file)
+    refuse_unsolved("survey", chosen)
     return SurveyPlan(robots, subtasks, chosen, list(range(seed, seed + runs)), jobs)
 
 

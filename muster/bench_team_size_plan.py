@@ -16,6 +16,7 @@ from missions.model import Mission
 from .bench_compare_plan import parse_strategies, resolve_all
 from .errors import UsageError
 from .inputs import load_any, parse_sizes
+from .planned_schedule import refuse_unsolved
 
 DEFAULT_MISSION = "missions/warehouse.toml"  # DPTSS Fig. 1: 20 items carried to the centre
 DEFAULT_ROBOTS = "2,4,6,8,10,12"
@@ -65,6 +66,7 @@ def make_plan(mission: str, robots: str, seeds: int, seed: int, strategies: str,
     if len(set(sizes)) < len(sizes):
         raise UsageError(f"--robots {robots!r}: a team size is given twice")
     chosen = resolve_all(parse_strategies(strategies), opts_file)
+    refuse_unsolved("team-size", chosen)
     m = load_mission(mission)
     seed_list = list(range(seed, seed + seeds))
     check_teams(m, sizes, seed_list)

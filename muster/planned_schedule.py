@@ -84,6 +84,17 @@ def with_schedule(strategy: str, options: Any, mission: Mission, dest: Path,
     return dataclasses.replace(options, schedule=str(dest.resolve()))
 
 
+def refuse_unsolved(bench: str, chosen: list[tuple[str, Any]]) -> None:
+    """A bench that builds its missions per run (generated, resized, real processes) has no
+    one mission to solve: planned without a schedule is bad input there, said in one line."""
+    for name, opts in chosen:
+        if needed(name, opts):
+            raise UsageError(f"--strategy planned: bench {bench} makes a new mission per run, "
+                             "and planned follows one muster solve schedule per mission: give "
+                             "--strategy-opt schedule=FILE, or use bench compare, noise or "
+                             "quality, muster sim or up, which solve it")
+
+
 def per_case_options(cases: list, strategies: list[tuple[str, Any]], seconds: float,
                      where: Path, say: Say | None = None) -> dict[tuple[str, str], Any]:
     """A bench's options per (case name, strategy): planned's with its case's schedule

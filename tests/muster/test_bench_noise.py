@@ -66,3 +66,22 @@ def test_bad_flags_exit_2_in_one_line(args, said):
     res = CliRunner().invoke(cli.app, ["bench", "noise", "--mission", SMOKE, *args])
     assert res.exit_code == 2, res.output
     assert said in res.output and "Traceback" not in res.output
+
+
+def test_bench_quality_solves_each_instance_for_planned(tmp_path):
+    """planned under bench quality follows each PSPLIB instance's own schedule: the
+    published optimum, as muster solve reaches it."""
+    out = tmp_path / "q.json"
+    res = CliRunner().invoke(cli.app, ["bench", "quality", "--suite", "j30", "--limit", "2",
+                                       "--strategy", "planned", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    rows = json.loads(out.read_text())["results"]
+    assert len(rows) == 2 and all(r["achieved"] and r["deviation_pct"] == 0 for r in rows)
+
+
+@pytest.mark.parametrize("bench", [["core", "--robots", "10"], ["team-size"]])
+def test_benches_that_make_a_mission_per_run_refuse_planned_in_one_line(bench):
+    res = CliRunner().invoke(cli.app, ["bench", *bench, "--strategy" if bench[0] == "core"
+                                       else "--strategies", "planned"])
+    assert res.exit_code == 2, res.output
+    assert "makes a new mission per run" in res.output and "Traceback" not in res.output
