@@ -19,7 +19,7 @@ from pathlib import Path
 from agent.core import DecisionCore
 from agent.events import Action, Listen, PeerJoined, PeerLost, PeerMessage, Publish, Start, \
     Tick, WakeUp, WorldObjects, WorldTask
-from agent.strategy import CoreConfig
+from agent.strategy import CoreConfig, Strategy
 from missions.model import Mission
 from missions.optional import closed_tasks, mission_achieved, mission_over
 from monitor.events import EventLog
@@ -67,6 +67,7 @@ class SimOptions:
     duplicate: float = 0.0
     reorder: float = 0.0
     duration_noise: float = 0.0
+    travel_noise: float = 0.0  # each robot drives at speed x U(1-x, 1+x), unknown to it
     kills: tuple[tuple[str, float], ...] = ()  # (robot, sim time)
     max_time: float = 1e6  # sim seconds; the run stops unachieved past this
     config: CoreConfig = field(default_factory=CoreConfig)
@@ -92,6 +93,7 @@ class SimResult:
     events: list[dict]
     decisions: int
     path_length: dict[str, float]
+    reason: str = ""  # why a run ended unachieved ("" when achieved)
 
     def summary(self) -> dict:
         d = {k: v for k, v in self.__dict__.items() if k != "events"}
@@ -108,7 +110,8 @@ class Simulation:
         o = self.o
         self.net = MemoryNetwork(seed=o.seed, latency=o.latency, loss=o.loss,
                                  duplicate=o.duplicate, reorder=o.reorder)
-        self.world = KinematicWorld(mission, seed=o.seed, duration_noise=o.duration_noise)
+        self.world = KinematicWorld(mission, seed=o.seed, duration_noise=o.duration_noise,
+                                    travel_noise=o.travel_noise)
         self.log = EventLog(event_log)
         robot_ids = tuple(r.id for r in mission.robots)
         self.observer = Observer(self.log, robot_ids)
@@ -130,6 +133,7 @@ class Simulation:
         self._started: set[str] = set()
         self._closed: set[str] = set()
         self._optional = any(t.optional for t in mission.tasks)
+        self._undone_cores: list[DecisionCore] | None = None  # cores whose strategy may give up
         self._setup(robot_ids)
 
     # ------------------------------------------------------------------ wiring
@@ -250,6 +254,8 @@ class Simulation:
         is achieved, nothing is left to happen, or the time limit is reached."""
         if len(self._achieved_at) == len(self.m.tasks) or self._over():
             return False
+        if self._given_up() is not None:
+            return False
         t = self._next_time()
         if t is None or t > self.o.max_time:
             return False
@@ -264,6 +270,21 @@ class Simulation:
         self._closed = closed_tasks(self.m, self.net.now, self._achieved_at, self._started,
                                     self._closed)
         return mission_over(self.m, self._achieved_at, self._closed)
+
+    def _given_up(self) -> str | None:
+        """Why the run can no longer be achieved, once every task underway is over: a live
+        robot's strategy will never pursue some task again (`Strategy.undone`); else None."""
+        if self._undone_cores is None:
+            self._undone_cores = [c for c in self.cores.values()
+                                  if type(c.strategy).undone is not Strategy.undone]
+        live = [c for c in self._undone_cores if c.me in self.cores]  # (killed: removed)
+        if not live or any(c.my_coalitions() for c in self.cores.values()):
+            return None
+        for c in live:
+            undone = c.strategy.undone()
+            if undone:
+                return "; ".join(f"{t}: {why}" for t, why in undone)
+        return None
 
     def kill_now(self, robot: str) -> None:
         """Kill `robot` at the current instant (as --kill does at its time)."""
@@ -280,11 +301,13 @@ class Simulation:
         makespan = max(self._achieved_at.values(), default=0.0)
         achieved = mission_achieved(self.m, self._achieved_at)
         self.observer.flush_messages(self.net.now)
+        reason = "achieved" if achieved else (self._given_up() or "stalled or timed out")
         self.log.add(self.net.now, "run_end", achieved=achieved,
-                     makespan=round(makespan, 6) if achieved else None,
-                     reason="achieved" if achieved else "stalled or timed out")
+                     makespan=round(makespan, 6) if achieved else None, reason=reason)
         self.log.close()
-        return self._result(achieved, makespan, time.perf_counter() - self._wall0)
+        result = self._result(achieved, makespan, time.perf_counter() - self._wall0)
+        result.reason = "" if achieved else reason
+        return result
 
     def _step(self, t: float) -> None:
         self.net.deliver_due(t)
