@@ -8,7 +8,7 @@ two tasks at once, and between two consecutive tasks of a robot (and before its 
 start pose) at least the drive `agent.costs.travel_time` says. Optional tasks may be missing;
 one that is there has its dependencies there too, and one that serves another ends before that
 one starts. Tasks sharing a party never overlap (nor the task a party's task serves, with the
-other tasks of that party). When batteries matter (`muster.solve_energy.matters`), each robot's
+other tasks of that party). When batteries are modelled (`muster.solve_energy.modelled`), each robot's
 energy, replayed from full along its tasks, never drops below 0, and a recharge lasts at least
 until the robot is full.
 
@@ -144,7 +144,7 @@ def check_schedule(mission: Mission, schedule: Sequence[Scheduled]) -> list[str]
     for s in schedule:
         if s.task in mission.task_by_id:
             out += _task_problems(mission, s, by_task)
-    battery = solve_energy.matters(mission)
+    battery = solve_energy.modelled(mission)
     for r in mission.robots:
         mine = [s for s in schedule if r.id in s.robots and s.task in mission.task_by_id]
         out += _robot_problems(mission, r.id, mine)

@@ -5,8 +5,10 @@ The rates are the world's (`world.battery`, `missions.model.Battery`): `move` pe
 (to a task and within it), `work` per second on a task, and a recharge docks at its charger
 until the battery is full (as the world and `muster sim` end one), at the charger's rate or the
 type's own. Every robot starts full. Levels stay in [0, capacity] (the paper's beta_min = 0).
-`idle` drain is not modelled: a mission whose robots drain idle is refused when its batteries
-can matter. (`muster sim`'s kinematic world drains only with distance, so the model is the
+`idle` drain is not modelled: a mission whose robots drain idle and that has recharge tasks is
+refused; without recharge tasks its batteries are left out of the model (`modelled`), as muster
+solve did before it modelled batteries: the schedule then ignores energy, as the
+warehouse's 600-unit grippers allow in practice. (`muster sim`'s kinematic world drains only with distance, so the model is the
 stricter of the two.)
 
 Energy is an integer: EUNIT per energy unit; consumption is rounded up, charging down, so a
@@ -57,6 +59,16 @@ def matters(mission: Mission) -> bool:
         if use > b.capacity:
             return True
     return False
+
+
+def drains_idle(mission: Mission) -> bool:
+    return any(rt.battery.idle > 0 for rt in mission.robot_types.values())
+
+
+def modelled(mission: Mission) -> bool:
+    """Whether the model (and the schedule checker) count energy: batteries can matter, and
+    no robot drains idle (a mission with recharges whose robots drain idle is refused)."""
+    return matters(mission) and not drains_idle(mission)
 
 
 class Energy:

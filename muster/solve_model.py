@@ -94,8 +94,8 @@ def capable(mission: Mission, task: Task) -> list[list[str]]:
 
 
 def check_supported(mission: Mission) -> None:
-    if not solve_energy.matters(mission):
-        return
+    if not any(t.type == "recharge" for t in mission.tasks):
+        return  # (idle drain then only leaves the batteries out: solve_energy.modelled)
     for name, rt in mission.robot_types.items():
         if rt.battery.idle > 0:
             raise Unsolvable(f"robot type {name!r} drains {rt.battery.idle:g} per second idle: "
@@ -103,7 +103,7 @@ def check_supported(mission: Mission) -> None:
 
 
 def _needs_routes(mission: Mission) -> bool:
-    return (solve_energy.matters(mission)
+    return (solve_energy.modelled(mission)
             or any(t.optional or t.parties for t in mission.tasks))
 
 
@@ -149,7 +149,7 @@ class _Model:
         self.makespan = self.cp.NewIntVar(0, h, "makespan")
         self.present: dict[tuple[str, str], cp_model.IntVar] = {}
         self.classes = _classes(mission)
-        self.energy = Energy(self.cp, mission) if solve_energy.matters(mission) else None
+        self.energy = Energy(self.cp, mission) if solve_energy.modelled(mission) else None
         for t in mission.tasks:
             self._task(t)
         self._parties()

@@ -159,6 +159,20 @@ def test_idle_drain_is_refused_with_a_reason() -> None:
         solve(replace(m, robot_types=types), seconds=1)
 
 
+def test_idle_drain_without_recharges_leaves_the_batteries_out() -> None:
+    """The warehouse's grippers drain idle and no task recharges them: solved as before the
+    solver counted energy (bench compare --solve-seconds and planned need it)."""
+    from muster import solve_energy
+
+    m = random_mission(4, 3, seed=1, kinds=("dwell",), arena=(10, 10))
+    types = {n: replace(rt, battery=replace(rt.battery, idle=0.1, capacity=1.0))
+             for n, rt in m.robot_types.items()}
+    m = replace(m, robot_types=types)
+    assert solve_energy.matters(m) and not solve_energy.modelled(m)
+    sol = solve(m, seconds=10, workers=1)
+    assert sol.status == "optimal" and check_schedule(m, sol.schedule) == []
+
+
 # --------------------------------------------------------------------------------- CLI
 def _run(*args: str):
     return CliRunner().invoke(cli.build("solve"), ["solve", *args])
