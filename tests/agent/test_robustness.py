@@ -22,7 +22,10 @@ J30 = DATA_DIR / "j30"
 # below, on random missions of up to 7 robots (cbba's bundles on 41-robot PSPLIB instances
 # under duplicates and reordering took minutes per scenario).
 BASE = ("dptss", "greedy")
-OTHERS = tuple(n for n in BUILTIN if n not in BASE)
+# planned is left out: it follows a solver's schedule given to it (tests/agent/
+# test_planned_strategy.py) and by design does not recover from a kill, which this campaign
+# requires of every strategy whose survivors could achieve the mission
+OTHERS = tuple(n for n in BUILTIN if n not in BASE and n != "planned")
 
 CFG = CoreConfig(status_period=0.0, status_on_change=False)
 FEW_PASSES = DptssOptions(initial_passes=30, repair_passes=4)
