@@ -106,6 +106,6 @@ def register(app: typer.Typer) -> None:
                    else f"no schedule found within {seconds:g} s")
             typer.echo(f"muster solve: {report['status']}: {why}", err=True)
             raise typer.Exit(EXIT_NOT_ACHIEVED)
-        print_report(report, console)
-        if json_file:
+        if json_file:  # (first: a reader that closes stdout early must not cost the file)
             Path(json_file).write_text(json.dumps(report, indent=2) + "\n")
+        print_report(report, console)

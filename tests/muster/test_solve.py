@@ -223,3 +223,19 @@ def test_cli_infeasible_window_exits_1(tmp_path: Path) -> None:
     done = _run(str(f), "--seconds", "5")
     assert done.exit_code == 1 and "infeasible" in done.output
 
+
+
+def test_the_json_is_written_even_when_stdout_is_closed_early(tmp_path: Path) -> None:
+    """`muster solve M --json F | head -1`: the reader goes away after the first line; the
+    file must be there all the same (it is written before the table is printed)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "s.json"
+    proc = subprocess.Popen([sys.executable, "-m", "muster", "solve",
+                             str(ROOT / "missions" / "smoke.toml"), "--json", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=ROOT)
+    assert proc.stdout is not None
+    proc.stdout.close()  # (nobody reads: printing fails with a broken pipe)
+    proc.wait(timeout=120)
+    assert json.loads(out.read_text())["status"] == "optimal"
