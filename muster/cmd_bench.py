@@ -19,6 +19,7 @@ def register(app: typer.Typer) -> None:
     from . import bench_failover; bench_failover.register(bench_app)  # noqa: E702
     from . import bench_noise; bench_noise.register(bench_app)  # noqa: E702
     from . import bench_quality; bench_quality.register(bench_app)  # noqa: E702
+    from . import bench_retirement; bench_retirement.register(bench_app)  # noqa: E702
     from . import bench_rtt; bench_rtt.register(bench_app)  # noqa: E702
     from . import bench_scale; bench_scale.register(bench_app)  # noqa: E702
     from . import bench_survey; bench_survey.register(bench_app)  # noqa: E702
