@@ -132,7 +132,7 @@ def print_tables(report: dict, console: Console) -> None:
     names = list(dict.fromkeys(n for r in report["results"] for n in r["strategies"]))
     s = Table(title="participation / recharges, one muster sim run",
               caption="*: a mandatory task left undone")
-    s.add_column("scenario", justify="right")
+    s.add_column("sc", justify="right")
     s.add_column("solve", justify="right")
     for n in names:
         s.add_column(n, justify="right")
@@ -140,9 +140,9 @@ def print_tables(report: dict, console: Console) -> None:
         cells = []
         for n in names:
             x = r["strategies"][n]
-            cells.append(f"{x['participation']:g} / {x['recharges']}"
+            cells.append(f"{x['participation']:g}/{x['recharges']}"
                          + ("" if x["achieved"] else " *"))
-        s.add_row(str(r["scenario"]), f"{num(r['participation'], '{:g}')} / "
+        s.add_row(str(r["scenario"]), f"{num(r['participation'], '{:g}')}/"
                   f"{num(r['recharges'], '{:d}')}", *cells)
     console.print(s)
 
