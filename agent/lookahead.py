@@ -441,24 +441,6 @@ def _choose_members(table: _PlanTable, tid: str, free_at: dict[str, float],
     used: set[str] = set()
     chosen: list[tuple[str, float]] = []
     for count, able in table.roles[tid]:
-        if count == 1:  # most roles: the best one, without building and sorting every candidate
-            best = None
-            for r in able:
-                if r in used:
-                    continue
-                if zero:
-                    arrive = free_at[r] + 0.0
-                else:
-                    px, py = pos[r]
-                    arrive = free_at[r] + hypot(px - sx, py - sy) / speed[r]
-                rank = arrive + FAILURE_PENALTY if r in penalized else arrive
-                if best is None or rank < best[0] or (rank == best[0] and key[r] < best[1]):
-                    best = (rank, key[r], arrive, r)
-            if best is None:
-                return None
-            used.add(best[3])
-            chosen.append((best[3], best[2]))
-            continue
         cands = []
         for r in able:
             if r in used:
@@ -475,8 +457,8 @@ def _choose_members(table: _PlanTable, tid: str, free_at: dict[str, float],
             cands.append((rank, key[r], arrive, r))
         if len(cands) < count:
             return None
-        cands.sort()
-        for _, _, arrive, r in cands[:count]:
+        # most roles want one robot: the least candidate, without sorting them all
+        for _, _, arrive, r in ([min(cands)] if count == 1 else sorted(cands)[:count]):
             used.add(r)
             chosen.append((r, arrive))
     return chosen
