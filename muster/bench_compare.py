@@ -34,7 +34,7 @@ from missions.psplib import parse_sm
 
 from .bench_compare_plan import MISSION_RUNS, SUITE_RUNS, Plan, builtin_strategies, make_plan
 from .bench_eta import expected_line, quality_minutes
-from .bench_output import mean, num, plot_path, plural, write_report
+from .bench_output import mean, num, outcome, plot_path, plural, write_report
 from .bench_quality import BENCH_CONFIG, Instance, deviation_pct
 from .bench_runs import run_all
 from .errors import user_errors
@@ -87,9 +87,7 @@ def run_plan(plan: Plan, console: Console) -> list[dict]:
 
 
 def _last(row: dict) -> str:
-    made = "not achieved" if row["makespan"] is None else f"{row['makespan']:g}"
-    if "refused" in row:
-        made = f"refused ({row['refused']})"
+    made = outcome(row["makespan"], row)
     return f"{row['instance']} {row['strategy']} seed {row['seed']}: {made}"
 
 

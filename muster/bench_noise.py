@@ -15,7 +15,6 @@ The missions and strategies are parsed as `bench compare` parses them
 
 from __future__ import annotations
 
-import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -26,7 +25,7 @@ from rich.console import Console
 from rich.table import Table
 
 from .bench_compare_plan import mission_cases, parse_strategies, resolve_all, suite_cases
-from .bench_output import mean, num, plot_path, plural, write_report
+from .bench_output import num, outcome, plot_path, plural, spread, write_report
 from .bench_runs import run_all
 from .errors import UsageError, user_errors
 from .inputs import load_any
@@ -67,7 +66,7 @@ def run_one(item: tuple[str, str, str, Any, float, int]) -> dict:
 
 
 def _last(row: dict) -> str:
-    made = "not achieved" if row["makespan"] is None else f"{row['makespan']:g}"
+    made = outcome(row["makespan"], row)
     return f"{row['mission']} {row['strategy']} noise {row['noise']:g} seed {row['seed']}: {made}"
 
 
@@ -76,9 +75,7 @@ def aggregate(rows: list[dict], strategy: str, noise: float) -> dict:
     spans = [r["makespan"] for r in mine if r["achieved"]]
     return {"strategy": strategy, "noise": noise, "runs": len(mine),
             "achieved": round(len(spans) / len(mine), 4) if mine else 0.0,
-            "makespan": {"mean": mean(spans),
-                         "stdev": round(statistics.stdev(spans), 4) if len(spans) > 1
-                         else (0.0 if spans else None)}}
+            "makespan": spread(spans)}
 
 
 def verdict(results: list[dict]) -> str:

@@ -17,6 +17,21 @@ def mean(values: list[float], digits: int = 4) -> float | None:
     return round(statistics.fmean(values), digits) if values else None
 
 
+def spread(values: list[float]) -> dict[str, float | None]:
+    """`{"mean", "stdev"}` (sample stdev; 0 for one value, both None for none)."""
+    if not values:
+        return {"mean": None, "stdev": None}
+    sd = statistics.stdev(values) if len(values) > 1 else 0.0
+    return {"mean": round(statistics.fmean(values), 4), "stdev": round(sd, 4)}
+
+
+def outcome(value: float | None, row: dict) -> str:
+    """A run's result for a progress line: the value, `not achieved`, or why it was refused."""
+    if "refused" in row:
+        return f"refused ({row['refused']})"
+    return "not achieved" if value is None else f"{value:g}"
+
+
 def plural(count: int, stem: str, one: str = "", many: str = "s") -> str:
     """`1 run`, `2 runs`; `plural(n, 'strateg', 'y', 'ies')`."""
     return f"{count} {stem}{one if count == 1 else many}"

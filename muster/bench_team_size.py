@@ -30,7 +30,7 @@ from agent import strategies
 from missions.fleet import with_random_starts
 from missions.model import Mission
 
-from .bench_output import num, plot_path, plural, write_report
+from .bench_output import num, outcome, plot_path, plural, spread, write_report
 from .bench_runs import run_all
 from .bench_team_size_plan import DEFAULT_MISSION, DEFAULT_ROBOTS, DEFAULT_SEEDS, Plan, \
     make_plan
@@ -76,18 +76,8 @@ def run_plan(plan: Plan, console: Console) -> list[dict]:
 
 
 def _last(row: dict) -> str:
-    made = "not achieved" if row["completion_time"] is None else f"{row['completion_time']:g}"
-    if "refused" in row:
-        made = f"refused ({row['refused']})"
+    made = outcome(row["completion_time"], row)
     return f"{row['strategy']} {plural(row['robots'], 'robot')} seed {row['seed']}: {made}"
-
-
-def spread(values: list[float]) -> dict[str, float | None]:
-    """`{"mean", "stdev"}` (sample stdev; 0 for one value, both None for none)."""
-    if not values:
-        return {"mean": None, "stdev": None}
-    sd = statistics.stdev(values) if len(values) > 1 else 0.0
-    return {"mean": round(statistics.fmean(values), 4), "stdev": round(sd, 4)}
 
 
 def aggregate(strategy: str, robots: int, rows: list[dict]) -> dict:

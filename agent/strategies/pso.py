@@ -47,7 +47,7 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
-from missions.model import Mission, Point, Task, distance
+from missions.model import Mission, Point, RobotType, Task, distance
 from missions.roles import first_role
 
 from ..beliefs import OpenAuction
@@ -199,14 +199,19 @@ def _argmax(values: list[float]) -> int:
 
 
 # ------------------------------------------------------------------------ muster's inputs
+def role_capability(rt: RobotType, caps: tuple[str, ...]) -> float:
+    """c of a robot of type `rt` for a role needing `caps`: the type's rating of them (eq. (4)'s
+    C_r,s from the mission); 1 for a role asking no capability (any robot does it fully). The
+    survey's c for qlearn's reward too."""
+    return rt.rating(caps) if caps else 1.0
+
+
 def capability(mission: Mission, robot: str, task: Task) -> float:
-    """c_j,s: the rating of the caps of the first role of `task` the robot fills; 0 if none,
-    1 for a role asking no capability (any robot does it fully)."""
+    """c_j,s: `role_capability` of the first role of `task` the robot fills; 0 if none."""
     i = first_role(mission, robot, task.roles)
     if i < 0:
         return 0.0
-    caps = task.roles[i].caps
-    return mission.robot_type(robot).rating(caps) if caps else 1.0
+    return role_capability(mission.robot_type(robot), task.roles[i].caps)
 
 
 class Pso(Strategy):

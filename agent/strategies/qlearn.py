@@ -39,7 +39,7 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 
-from missions.model import Point, RobotType, Task, distance
+from missions.model import Point, Task, distance
 from missions.roles import first_role
 
 from ..beliefs import OpenAuction
@@ -49,6 +49,7 @@ from ..costs import FAILURE_MERIT, task_cost
 from ..strategy import BidDecision, Selection, Strategy
 from . import StrategySpec
 from .acquiescence import as_now
+from .pso import role_capability
 from .qlearn_learning import Learner, Params, joint_choice, learn
 
 START = "start"  # the place of a robot that has achieved nothing yet
@@ -91,12 +92,6 @@ def learned_choices(learners: tuple[Learner, ...], need: tuple[tuple[str, int], 
     return got
 
 
-def capability(rt: RobotType, caps: tuple[str, ...]) -> float:
-    """c_r,s: the type's rating of the role's abilities (HETERO's u); a role that needs no
-    ability is 1, every robot fully able (the survey's c is never 0 for a robot that can)."""
-    return rt.rating(caps) if caps else 1.0
-
-
 class Qlearn(Strategy):
     name = "qlearn"
 
@@ -127,7 +122,7 @@ class Qlearn(Strategy):
             if role < 0:
                 continue
             d = distance(pos, v.mission.task_start(as_now(b, task)))
-            c = capability(rt, task.roles[role].caps)
+            c = role_capability(rt, task.roles[role].caps)
             if robot in b.tasks[t].penalized:  # it failed it: others first, it if nobody else
                 c *= FAILURE_MERIT
             scored.append((round(d, 9), t, c / max(d, self.options.min_distance)))
