@@ -271,9 +271,13 @@ class MissionState:
     def reconcile_alive(self, nodes: set[str], wall: float) -> None:
         """The nodes alive now (asked of the network): robots the log believed alive that are
         gone died while nobody listened. Not while the world is missing from the answer (or
-        gone): that is our own link, most likely, and liveliness will tell."""
+        gone): that is our own link, most likely, and liveliness will tell. Nor while losses
+        held through a cut settle: the world's token is back, the robots' follow one by one
+        over seconds, and the answer of that moment misses them (the holder counts those
+        that do not come back)."""
         self._advance(wall)
-        if self.cuts.cut or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
+        if self.cuts.cut or self.cuts.settling \
+                or (WORLD_NODE in self.nodes and WORLD_NODE not in nodes):
             return
         for robot in sorted(self.observer.alive - nodes):
             self.on_liveliness(robot, False, wall, recovered=True)

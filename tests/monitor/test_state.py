@@ -97,6 +97,23 @@ def test_a_cut_of_our_own_link_is_not_a_team_death():
     assert [e for e in s.log.events if e["kind"] == "robot_alive"][3:] == []  # none again
 
 
+def test_a_reconciliation_while_tokens_come_back_after_a_cut_kills_nobody():
+    """A router restarted: the world's token is back, the robots' follow one by one, and the
+    periodic liveliness read of that moment misses those still on their way."""
+    s, _ = fresh()
+    for node in ("world", "r1", "r2", "r3"):
+        s.on_liveliness(node, False, W0 + 5)
+    s.on_liveliness("world", True, W0 + 6)
+    s.on_liveliness("r1", True, W0 + 6.1)
+    s.reconcile_alive({"world", "r1"}, W0 + 6.5)
+    assert deaths(s) == []
+    for node in ("r2", "r3"):
+        s.on_liveliness(node, True, W0 + 7)
+    s.tick(W0 + 6 + REJOIN_SETTLE)
+    s.reconcile_alive({"world", "r1", "r2", "r3"}, W0 + 6 + REJOIN_SETTLE + 1)
+    assert deaths(s) == [] and all(r.alive for r in s.robots.values())
+
+
 def test_what_was_achieved_during_a_cut_is_recovered_from_the_snapshots():
     s, _ = fresh()
     for node in ("world", "r1", "r2", "r3"):
