@@ -155,6 +155,7 @@ class DecisionCore:
             b.version += 1
             for t in new:
                 self.cls.touch(t)
+            self.keeper.withdraw_closed(new)
 
     def _others_forming(self, ev: PeerMessage | WorldTask) -> bool:
         """A free robot hearing other robots form a coalition it is not part of: the team
@@ -348,6 +349,9 @@ class DecisionCore:
         self.giveup.check()
         self.giveup.acquiesce()
         self.keeper.lead()
+        self.keeper.start_due()
+        if self.b.closed:  # (an award for one may have come from a call made before it closed)
+            self.keeper.withdraw_closed(self.b.closed)
         if self.crew.ready_said:
             self.crew.repeat_ready()
         if self._listening:
@@ -364,7 +368,8 @@ class DecisionCore:
             self.waiting = None
             return
         sel = self.strategy.select(now)
-        if sel is None or not self.auctioneer.may_retry(sel.task):
+        # (a strategy with task lists of its own may still name an optional task that closed)
+        if sel is None or sel.task in self.b.closed or not self.auctioneer.may_retry(sel.task):
             self.waiting = None
             return
         if self.b.winning_auction(sel.task) is not None or \

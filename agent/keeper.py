@@ -17,6 +17,8 @@ from protocol.messages import Award, Join, Leave
 from .beliefs import TaskState
 from .coalition import Coalition, robot_sort_key
 
+WINDOW_EPS = 1e-9  # sim s: a wake-up at a window's start finds it open
+
 if TYPE_CHECKING:
     from .core import DecisionCore
 
@@ -139,11 +141,31 @@ class Keeper:
         # resumes as soon as it is complete again: a late joiner cannot have heard the original
         # members' ready announcements, and need not wait for them.
         if c.state != "executing" and (c.all_ready() or k.b.tasks[c.task].started_at >= 0) \
-                and c.complete(k.required(c.task)):
+                and c.complete(k.required(c.task)) and self.window_open(c.task):
             c.move("executing", k.now)
             k.b.version += 1
         if c.state == "executing" and k.me in c.members:
             k.crew.start(c)
+
+    def start_due(self) -> None:
+        """Coalitions of ours that wait, complete and ready, for their task's window start."""
+        for c in list(self.core.my_coalitions()):
+            if c.state != "executing" and self.core.b.tasks[c.task].task.window is not None:
+                self.maybe_start(c)
+
+    def withdraw_closed(self, tasks: set[str]) -> None:
+        """Optional tasks that can no longer happen (missions.optional): our coalitions for
+        them that have not started withdraw (a reminder whose game began reminds nobody)."""
+        k = self.core
+        for c in list(k.my_coalitions()):
+            if c.task in tasks and c.state != "executing" and k.b.tasks[c.task].started_at < 0:
+                self.disband(c, reason="withdrawn", announce=True, detail="closed")
+
+    def window_open(self, task: str) -> bool:
+        """A task with a window starts at its earliest start, not before (a user available
+        from then): a coalition there sooner waits, ready, as for a late member."""
+        w = self.core.b.tasks[task].task.window
+        return w is None or self.core.now >= w[0] - WINDOW_EPS
 
     def on_leave(self, sender: str, lv: Leave) -> None:
         k = self.core
@@ -305,6 +327,9 @@ class Keeper:
             if c.leader == k.me and c.state == "assembling":
                 times += [self.ready_due(c, r) for r in c.members
                           if r != k.me and r not in c.ready]
+            w = k.b.tasks[c.task].task.window
+            if c.state != "executing" and w is not None and w[0] > k.now:
+                times.append(w[0])  # (the synchronised start waits for it)
             tl = k.b.tasks[c.task].task.time_limit
             if c.leader == k.me and c.state == "executing" and tl is not None:
                 times.append(c.started_at + tl + 1e-3)

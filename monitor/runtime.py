@@ -127,7 +127,7 @@ class MonitorRuntime:
             if now >= next_flush:
                 self._flush()
                 next_flush = now + self.flush_every
-            if not self._ended_achieved and state.achieved == len(state.tasks):
+            if not self._ended_achieved and state.mission_over():
                 self._end(True, "achieved")
         self.finish()
 
@@ -138,7 +138,7 @@ class MonitorRuntime:
         if self._ended_achieved:
             self._flush()
         else:
-            self._end(self.state.achieved == len(self.state.tasks), "monitor stopped")
+            self._end(self.state.mission_achieved(), "monitor stopped")
         self.log.close()
 
     def _flush(self) -> None:

@@ -19,6 +19,7 @@ from collections import Counter, deque
 from dataclasses import dataclass, field
 
 from missions.model import Mission
+from missions.optional import closed_tasks, mission_achieved, mission_over
 from protocol.dedup import SeenFilter
 from protocol.keys import WORLD_NODE
 from protocol.linkcut import LinkCutHolder
@@ -103,6 +104,7 @@ class MissionState:
     def __init__(self, mission: Mission, *, log: EventLog | None = None, feed_size: int = 40,
                  rate_window: float = 5.0):
         self.mission = mission
+        self._has_optional = any(t.optional for t in mission.tasks)
         self.log = log if log is not None else EventLog(keep=False)
         self.log.listeners.append(self._on_record)
         self.observer = Observer(self.log, tuple(r.id for r in mission.robots))
@@ -339,6 +341,21 @@ class MissionState:
     @property
     def achieved(self) -> int:
         return sum(1 for t in self.tasks if self.task_state(t) == "achieved")
+
+    def mission_over(self) -> bool:
+        """Every mandatory task achieved and every optional one achieved or closed for good
+        (missions.optional: its window passed, its game began)."""
+        done = {t for t in self.tasks if self.task_state(t) == "achieved"}
+        if len(done) == len(self.tasks) or not self._has_optional:
+            return len(done) == len(self.tasks)
+        started = {t for t, ti in self.tasks.items() if ti.start is not None}
+        return mission_over(self.mission, done,
+                            closed_tasks(self.mission, self.sim_time, done, started))
+
+    def mission_achieved(self) -> bool:
+        """Every mandatory task achieved (optional ones may be skipped)."""
+        return mission_achieved(self.mission, {t for t in self.tasks
+                                               if self.task_state(t) == "achieved"})
 
     @property
     def messages(self) -> Counter[str]:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from missions.model import Mission
+from missions.optional import mission_achieved
 from monitor.events import Event
 
 from .rundir import ProcInfo
@@ -107,7 +108,7 @@ def run_summary(events: list[Event], mission: Mission, *, strategy: str, seed: i
     (`started`: the world's first report of work per task, for what the log missed)."""
     s = base_summary(events, mission)
     s.update(mission=mission.id, strategy=strategy, robots=len(mission.robots), seed=seed)
-    s["achieved"] = len(achieved) == len(mission.tasks)
+    s["achieved"] = mission_achieved(mission, achieved)  # (optional tasks may be skipped)
     s["makespan"] = round(max(achieved.values(), default=0.0), 6) if s["achieved"] else None
     s["wall_seconds"] = round(wall_seconds, 4)
     by_id = {t["id"]: t for t in s.get("tasks", []) if isinstance(t, dict) and "id" in t}

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from agent.clock import WorldClock
 from missions.model import Mission
+from missions.optional import closed_tasks, mission_over
 from monitor.events import EventLog
 from monitor.observer import Observer
 from protocol.bus import Bus
@@ -92,7 +93,15 @@ class RunWatch:
 
     @property
     def complete(self) -> bool:
-        return len(self.achieved) == len(self.mission.tasks)
+        """Every task achieved; with optional tasks, every mandatory one achieved and every
+        optional one achieved or closed for good (missions.optional)."""
+        if len(self.achieved) == len(self.mission.tasks):
+            return True
+        if not any(t.optional for t in self.mission.tasks):
+            return False
+        done = set(self.achieved)
+        return mission_over(self.mission, done,
+                            closed_tasks(self.mission, self.now(), done, set(self.started)))
 
     def robots_alive(self) -> int:
         return sum(1 for r in self.mission.robots if r.id in self.alive)

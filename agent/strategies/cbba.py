@@ -143,15 +143,17 @@ class Cbba(Strategy):
         b = self.view.beliefs
         alive = {self.index[r] for r in b.alive if r in self.index}
         for j, (tid, _, _) in enumerate(self.items):
-            gone = b.tasks[tid].achieved or (self.z[j] != NONE and self.z[j] not in alive)
+            gone = b.tasks[tid].achieved or tid in b.closed \
+                or (self.z[j] != NONE and self.z[j] not in alive)
             if gone and self.z[j] != NONE:
                 self.y[j], self.z[j] = 0.0, NONE
             if self.view.me in b.tasks[tid].penalized and tid not in self.dropped \
                     and self.z[j] == self.i:
                 self.y[j], self.z[j] = 0.0, NONE
         self.dropped |= {t for t, s in b.tasks.items() if self.view.me in s.penalized}
-        achieved = [j for j in self.bundle if b.tasks[self.items[j][0]].achieved]
-        for j in achieved:  # done, not outbid: the rest of the bundle stands
+        achieved = [j for j in self.bundle if b.tasks[self.items[j][0]].achieved
+                    or self.items[j][0] in b.closed]  # (closed: an optional task that no
+        for j in achieved:  # longer can happen) done, not outbid: the rest of the bundle stands
             self.bundle.remove(j)
 
     # ------------------------------------------------------------------ phase 1
@@ -181,7 +183,7 @@ class Cbba(Strategy):
         out = []
         for tid, js in self.of_task.items():
             ts = b.tasks[tid]
-            if tid in held or ts.achieved or not b.deps_done(ts.task) \
+            if tid in held or ts.achieved or tid in b.closed or not b.deps_done(ts.task) \
                     or tid not in v.classifier.suitable or not v.classifier.executable(tid):
                 continue
             if ts.task.window is not None and now > ts.task.window[1]:

@@ -169,6 +169,8 @@ class Dptss(Strategy):
                 timed.append(end + tol)
         for tid, pt in p.tasks.items():
             ts = b.tasks[tid]
+            if tid in b.closed and ts.started_at < 0:
+                return watch(_NOW)  # an optional task that can no longer happen (its game began)
             if ts.achieved:
                 if abs(ts.achieved_at - pt.finish) > tol:
                     return watch(ts.achieved_at)

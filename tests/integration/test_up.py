@@ -271,3 +271,23 @@ def test_an_outside_client_attaches_at_the_listen_endpoint(procs, tmp_path) -> N
     assert {"world", "monitor", "r1"} <= seen
     run = finish(up, run_dir)
     assert run.rc == 0, run.output
+
+
+def test_optional_tasks_and_windows_end_a_run_when_nothing_more_can_happen(procs,
+                                                                          tmp_path) -> None:
+    """An optional task whose window passed is skipped for good: the run ends achieved (not at
+    the stall bound or the timeout), and a task with a window starts at its earliest start."""
+    run_dir = tmp_path / "run"
+    up = start_up(procs, run_dir, str(MISSIONS / "windows.toml"), "--speed", "10")
+    run = finish(up, run_dir)
+    assert run.rc == 0, run.output
+    s = run.summary
+    assert s["achieved"] is True and s["reason"] == "achieved"
+    state = {t["id"]: t for t in s["tasks"]}
+    assert state["must"]["state"] == "achieved" and state["early"]["state"] != "achieved"
+    assert state["call"]["start"] >= 15.0 - 1e-6
+    assert s["makespan"] == max(state["must"]["end"], state["call"]["end"])
+    ends = [e for e in run.events if e["kind"] == "run_end"]
+    assert ends and ends[-1]["achieved"] is True and ends[-1]["reason"] == "achieved"
+    assert check(run.events, mission_of(run_dir)) == []
+    assert_all_gone(run)
