@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -66,7 +67,6 @@ class RuntimeConfig:
     tick_period: float = 5.0
     max_poll: float = 0.05  # wall s: the loop looks at the clock at least this often
     reconcile_every: float = 5.0  # wall s between liveliness reconciliations
-    snapshot_refresh: float = 1.0  # wall s: the cached snapshot is refreshed at least this often
     # When our own link to the router breaks, every token vanishes at once, the world's among
     # them, and that is no reason to free everybody's tasks: losses that come with the world's
     # (in one loop turn) or while it is gone are held until it returns, however long that
@@ -126,9 +126,15 @@ class AgentRuntime:
         self._wake_at = math.inf
         self._next_tick = 0.0
         self._first_world: float | None = None  # the first world time we saw
-        self._snapshot: Snapshot = core.snapshot()
-        self._snapshot_version = -1
-        self._snapshot_wall = 0.0
+        # Held while the core changes (handle_many): a `get snapshot/<me>` is answered on the
+        # queryable's thread with a snapshot built from the core at that moment, between two
+        # batches. (Rebuilt at every belief change instead, in case someone asked, snapshots
+        # were 10 % of an agent's CPU at 30 robots: ~180 per agent per run, for a handful of
+        # queries.) The loop never holds it while it waits (`bus.get` included), so peers
+        # that read each other's snapshots at once (after a router restart) never wait on
+        # each other.
+        self._core_lock = threading.RLock()
+        self.snapshots_built = 0  # answers to `get snapshot/<me>`
         self._reconciled = 0.0
         # No grace: a peer's loss reaches the core at once, in arrival order; those of the
         # turn in which the world's token vanished are given back to the holder.
@@ -199,9 +205,8 @@ class AgentRuntime:
         self._batch += [make(now) for live, make in held if not live]
         self._flush()
         self._next_tick = now + self.cfg.tick_period
-        self._refresh_snapshot(force=True)
         self._subs.append(self.bus.declare_queryable(self.bus.keys.snapshot(self.me),
-                                                     lambda _key, _params: [self._snapshot]))
+                                                     self._answer_snapshot))
         self._reconciled = self.wall()
 
     # ------------------------------------------------------------------ loop
@@ -213,7 +218,7 @@ class AgentRuntime:
 
     def step(self) -> None:
         """One turn: poll the bus until the next wake-up (bounded), tick when due, feed the
-        turn's events to the core as one batch, refresh the snapshot."""
+        turn's events to the core as one batch."""
         cfg = self.cfg
         due = min(self._wake_at, self._next_tick)
         wait = min(self.clock.wall_until(due, self.wall()), cfg.max_poll)
@@ -232,7 +237,6 @@ class AgentRuntime:
         if wall - self._reconciled >= cfg.reconcile_every:
             self._reconciled = wall
             self.bus.alive_nodes()  # a missed liveliness change comes through poll()
-        self._refresh_snapshot()
 
     def stop(self) -> None:
         """Ask the loop to return (safe from a signal handler)."""
@@ -374,7 +378,9 @@ class AgentRuntime:
             self.fed[type(ev).__name__] += 1
         if self.journal is not None:
             self.journal.write(self.wall(), batch)
-        self._act(self.core.handle_many(batch), self.now())
+        with self._core_lock:
+            actions = self.core.handle_many(batch)
+        self._act(actions, self.now())
 
     def _act(self, actions: list[Action], now: float) -> None:
         for a in actions:
@@ -396,12 +402,8 @@ class AgentRuntime:
         elif not a.on and k in self._listening:
             self._listening.pop(k).undeclare()
 
-    def _refresh_snapshot(self, force: bool = False) -> None:
-        # The queryable answers from zenoh's thread: it only reads this immutable object,
-        # which is replaced (one reference assignment) when the beliefs changed.
-        version = self.core.b.version
-        wall = self.wall()
-        if force or version != self._snapshot_version \
-                or wall - self._snapshot_wall >= self.cfg.snapshot_refresh:
-            self._snapshot = self.core.snapshot()
-            self._snapshot_version, self._snapshot_wall = version, wall
+    def _answer_snapshot(self, _key: str, _params: str) -> list[Snapshot]:
+        """`get snapshot/<me>`: this robot's beliefs now (runs on the queryable's thread)."""
+        with self._core_lock:
+            self.snapshots_built += 1
+            return [self.core.snapshot()]

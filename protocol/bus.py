@@ -8,7 +8,7 @@ Threading contract: transport callbacks only enqueue. Subscription handlers and 
 handlers run inside `poll()`, on the caller's thread, so a process has exactly one loop that feeds
 its core. Queryable handlers are the exception: they run on the transport's thread (a query must
 be answered even while the loop is busy), so they must only read immutable data, e.g. a snapshot
-the loop replaces atomically.
+the loop replaces atomically, or take a lock the loop holds while it changes what they read.
 
 Receive rule (docs/protocol.md §14; both buses run `protocol.inbound`): a sample is accepted only
 if its bytes decode, its key is a v1 key of this mission, its sender is the key's publisher and it

@@ -115,6 +115,26 @@ def started_agents(net):
     return world, agents
 
 
+def test_a_snapshot_is_built_when_asked_never_at_a_belief_change(net) -> None:
+    """Rebuilt at every belief change in case someone asked, snapshots took 10 % of an agent's
+    CPU at 30 robots; now each `get snapshot/<id>` builds one from the core as it is then."""
+    world, agents = started_agents(net)
+    r1 = agents["r1"]
+    built: list[int] = []
+    real = r1.core.snapshot
+    r1.core.snapshot = lambda: (built.append(1), real())[1]
+    version, answered = r1.core.b.version, r1.snapshots_built
+    for i in range(1, 30):  # bodies move, robots decide, coalitions form: beliefs change
+        publish_bodies(world, 5.0 + 0.1 * i, moved=0.05 * i)
+        for rt in agents.values():
+            rt.step()
+        world.poll()
+    assert r1.core.b.version > version and built == []
+    replies = world.get(world.keys.snapshot("r1"))
+    assert [env.body for env in replies] == [real()]  # exact: the beliefs of that moment
+    assert len(built) == 1 and r1.snapshots_built == answered + 1
+
+
 def test_a_cut_of_our_own_link_frees_nobody(net) -> None:
     # Our link to the router breaks: every token vanishes for us at once, the world's too.
     # (The liveliness callback is driven directly: the memory bus has no partitions.)
