@@ -35,7 +35,7 @@ from .keys import KeySpace, check_id
 from .messages import Body, Envelope
 from .qos import QoS, qos_for
 from .zenoh_config import DEFAULT_LEASE_MS, client_config, init_logging
-from .zenoh_receive import (ENCODING, LATEST, LIVE, MSG, WAKE, BusLink, ZenohQueryable,
+from .zenoh_receive import (ENCODING, LATEST, LIVE, MSG, MSGS, WAKE, BusLink, ZenohQueryable,
                             ZenohSubscription, ZenohWatcher)
 
 log = logging.getLogger("muster.bus")
@@ -295,6 +295,18 @@ class ZenohBus(Bus):
 
     def _dispatch(self, item: tuple) -> int:
         kind = item[0]
+        if kind == MSGS:  # a pump's burst, in arrival order
+            _, sub, batch = item
+            dispatched = 0
+            for key, data, wall in batch:
+                if self._closed or not sub.active:
+                    break
+                env = self._inbound.accept(key, data)
+                if env is not None:
+                    self.arrival = wall
+                    sub.handler(key, env)
+                    dispatched += 1
+            return dispatched
         if kind == MSG:
             _, sub, key, data, wall = item
         elif kind == LATEST:

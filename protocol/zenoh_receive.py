@@ -38,7 +38,11 @@ from .messages import Body
 log = logging.getLogger("muster.bus")
 
 ENCODING = zenoh.Encoding("application/msgpack")
-MSG, LATEST, LIVE, WAKE = 0, 1, 2, 3  # kinds of the items on the bus's queue
+MSG, LATEST, LIVE, WAKE, MSGS = 0, 1, 2, 3, 4  # kinds of the items on the bus's queue
+# Samples a pump moves in one go: what its channel holds when it wakes, up to this many. A burst
+# (an auction's bids, a run's start, a router's return) then costs one wake-up of the pump, one
+# GIL hand-over and one queue item instead of one each per sample.
+PUMP_BATCH = 256
 
 # Samples a channel holds while its pump waits for the GIL. Past that Zenoh's receive task
 # waits (backpressure), so it is sized for a burst far larger than any the protocol makes.
@@ -57,12 +61,18 @@ class BusLink:
     reply: Callable[[Body], tuple[str, bytes]]  # a queryable's answer: its key and bytes
 
 
-def _start_pump(name: str, handler: Any, on_item: Any, node: str) -> threading.Thread:
+def _start_pump(name: str, handler: Any, on_item: Any, node: str,
+                on_items: Any = None) -> threading.Thread:
+    """A daemon thread feeding what `handler` (a zenoh channel) receives to `on_item`, or, if
+    given, everything the channel holds when the pump wakes to `on_items` as one list."""
     def pump() -> None:
         try:
             for item in handler:
                 try:
-                    on_item(item)
+                    if on_items is None:
+                        on_item(item)
+                    else:
+                        on_items(_drain(handler, item))
                 except Exception:  # the pump must go on receiving whatever one item does
                     log.exception("%s: %s: handling a received item failed", node, name)
         except Exception:  # the channel went away with the session: nothing more to pump
@@ -71,6 +81,17 @@ def _start_pump(name: str, handler: Any, on_item: Any, node: str) -> threading.T
     thread = threading.Thread(target=pump, name=f"zenoh-pump {name}", daemon=True)
     thread.start()
     return thread
+
+
+def _drain(handler: Any, first: Any) -> list[Any]:
+    """`first` and what else the channel holds now (without waiting), at most PUMP_BATCH."""
+    items = [first]
+    while len(items) < PUMP_BATCH:
+        more = handler.try_recv()
+        if more is None:
+            break
+        items.append(more)
+    return items
 
 
 class ZenohSubscription(Subscription):
@@ -91,7 +112,18 @@ class ZenohSubscription(Subscription):
         channel = (zenoh.handlers.RingChannel(1) if latest_only
                    else zenoh.handlers.FifoChannel(CHANNEL_CAPACITY))
         self.entity = link.session.declare_subscriber(keyexpr, channel)
-        self.thread = _start_pump(keyexpr, self.entity.handler, self.on_sample, link.node)
+        self.thread = _start_pump(keyexpr, self.entity.handler, self.on_sample, link.node,
+                                  None if latest_only else self.on_samples)
+
+    def on_samples(self, samples: list[zenoh.Sample]) -> None:
+        """A protocol subscription's burst: one queue item for all its samples, in order."""
+        wall = time.time()
+        put = zenoh.SampleKind.PUT
+        batch = [(str(s.key_expr), s.payload.to_bytes(), wall) for s in samples if s.kind == put]
+        if batch:
+            with self.lock:
+                self.arrived += len(batch)
+            self.link.inbox.put((MSGS, self, batch))
 
     def on_sample(self, sample: zenoh.Sample) -> None:
         if sample.kind != zenoh.SampleKind.PUT:

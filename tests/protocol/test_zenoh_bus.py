@@ -193,3 +193,45 @@ def test_shared_memory_is_off_in_every_config_muster_builds(tmp_path):
     on.write_text("{ transport: { shared_memory: { enabled: true } } }\n")
     assert json.loads(router_config(config_file=str(on)).get_json(
         "transport/shared_memory/enabled")) is False
+
+
+# -- the receive path ----------------------------------------------------------------------
+
+
+class _HeldChannel:
+    """A zenoh channel stand-in holding `items`: the pump's first `recv` gets the first,
+    `try_recv` the others, then None (empty); iteration ends after one round."""
+
+    def __init__(self, items: list) -> None:
+        self.items = list(items)
+        self.rounds = 0
+
+    def __iter__(self):
+        while self.items and self.rounds == 0:
+            self.rounds += 1
+            yield self.items.pop(0)
+
+    def try_recv(self):
+        return self.items.pop(0) if self.items else None
+
+
+def test_a_pump_moves_what_its_channel_holds_in_one_go():
+    """One queue item, one GIL hand-over per burst instead of one per sample."""
+    from protocol.zenoh_receive import PUMP_BATCH, _start_pump
+
+    got: list[list] = []
+    held = _HeldChannel(list(range(PUMP_BATCH + 5)))
+    _start_pump("test", held, lambda item: got.append([item]), "n", got.append).join(5)
+    assert got == [list(range(PUMP_BATCH))]  # (the rest waits for the next round)
+
+
+def test_a_burst_arrives_whole_and_in_order_through_the_pumps(router):
+    with ZenohBus("r1", MISSION, router) as rx, ZenohBus("r2", MISSION, router) as tx:
+        seen: list[int] = []
+        sub = rx.subscribe(rx.keys.family_all("status"), lambda k, e: seen.append(e.seq))
+        assert tx.wait_subscribers(tx.keys.status("r2"), "status")
+        body = m.Status(robot="r2", x=0.0, y=0.0, theta=0.0, battery=1.0, state="idle",
+                        strategy="dptss")
+        sent = [tx.publish(body).seq for _ in range(500)]
+        assert pump(rx, lambda: len(seen) == 500, 20.0)
+        assert seen == sent and sub.arrived == 500 and rx.stats.received["status"] == 500
