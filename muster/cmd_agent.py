@@ -94,6 +94,7 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
     from agent.runtime import AgentRuntime, NoWorld, RuntimeConfig
     from protocol.bus import BusError
     from protocol.zenoh_bus import ZenohBus
+    from protocol.zenoh_config import use_one_worker_runtime
 
     from .inputs import load_any
 
@@ -107,6 +108,9 @@ def run_agent(robot: str, mission_file: Path, connect: list[str], *, strategy: s
     check_strategy(strategy)
     with refused(strategy):
         core = DecisionCore(mission, robot, strategy, options=options, seed=seed)
+    # Thirty agents on two cores: zenoh's six worker threads per agent were a quarter of its
+    # CPU, for one link (docs/zenoh.md, "Threads").
+    use_one_worker_runtime()
     try:
         bus = ZenohBus(robot, mission.id, connect or [], base=base_config(access))
     except BusError as exc:

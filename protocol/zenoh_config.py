@@ -35,7 +35,23 @@ PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws", "unixsock-stream")
 _ENDPOINT_RE = re.compile(r"^(?P<proto>[a-z-]+)/(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+)"
                           r":(?P<port>[0-9]+)(?:[?#].*)?$")
 
+# Zenoh's tokio runtimes (commons/zenoh-runtime): app, acc, tx, rx (2 workers) and net, each a
+# pool of its own, 6 worker threads that wake on every sample, keep-alive and timer. A client
+# with one link to its router needs none of that parallelism: every pool handed over to one
+# worker of `app` (RON, read from ZENOH_RUNTIME when the process's first session opens).
+# Measured in docs/zenoh.md ("Threads").
+RUNTIME_ENV = "ZENOH_RUNTIME"
+ONE_WORKER_RUNTIME = ("(app: (worker_threads: 1), acc: (handover: app), tx: (handover: app), "
+                      "rx: (handover: app), net: (handover: app))")
+
 _log_initialised = False
+
+
+def use_one_worker_runtime() -> None:
+    """Run this process's zenoh on one worker thread, unless ZENOH_RUNTIME says otherwise.
+
+    Only the first session of a process reads it: call this before opening any."""
+    os.environ.setdefault(RUNTIME_ENV, ONE_WORKER_RUNTIME)
 
 
 class EndpointError(ValueError):

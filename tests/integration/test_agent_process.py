@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 
 import pytest
@@ -54,6 +55,26 @@ def test_agent_waits_for_the_world_then_runs_and_exits_cleanly(procs, router, tm
     log = (tmp_path / "r1.log").read_text()
     # (the world came up after the agents: they decide on the mission's start, no snapshots)
     assert "decides at the mission's start" in log and "robot r2 joined" in log
+
+
+def zenoh_pools(pid: int) -> set[str]:
+    """The zenoh runtime pools with threads in process `pid` (threads are named <pool>-<n>)."""
+    names = set()
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/comm") as f:
+            names.add(f.read().strip())
+    pools = {"app", "acc", "tx", "rx", "net"}
+    return {n.rsplit("-", 1)[0] for n in names if n.rsplit("-", 1)[0] in pools}
+
+
+def test_an_agent_runs_zenoh_on_one_pool(procs, router, tmp_path):
+    """Six zenoh worker threads (tx, rx x2, net, acc, app) per agent were a quarter of its CPU
+    with 30 agents on 2 cores; one client link needs one."""
+    agent = procs.python(*agent_cmd("r1", router, tmp_path / "r1.log"),
+                         ready=r"^AGENT_LISTENING r1", timeout=30, name="r1")
+    assert zenoh_pools(agent.pid) == {"app"}
+    agent.signal(signal.SIGTERM)
+    assert agent.wait(15) == 0
 
 
 def test_agent_without_a_world_gives_up_with_a_sentence(procs, router, tmp_path):
