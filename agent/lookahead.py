@@ -21,20 +21,19 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import math
 import random
-from bisect import bisect_right, insort
+from bisect import bisect_right
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import cached_property
-from itertools import accumulate
 
 from missions.model import Mission, Point, Task
 
 from .beliefs import Beliefs
 from .classify import Classifier
 from .coalition import robot_sort_key
-from .costs import FAILURE_PENALTY, execution_time
+from .costs import execution_time
+from .list_schedule import Graph, PlanTable, activity_order, list_schedule
 from .mission_memo import MissionMemo
 from .sgs import Job, Problem, critical_path_bound, improve
 
@@ -277,12 +276,12 @@ def _robot_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int,
     fixed_end = {f.task: f.end for f in fixed}
     prio = _latest_finish(m, tasks, fixed_end, t0)
     rng = random.Random(seed)
-    graph = _Graph(tasks)
-    table = _PlanTable(m, b, tasks, tuple(base))
+    graph = Graph(tasks)
+    table = PlanTable(m, b, tasks, tuple(base))
     best: tuple[float, float, dict[str, tuple]] | None = None
     for p in range(max(1, min(passes, 12)) if ids else 1):
-        order = _activity_order(graph, prio, rng if p else None)
-        planned = _list_schedule(table, order, base, fixed_end, t0)
+        order = activity_order(graph, prio, rng if p else None)
+        planned = list_schedule(table, order, base, fixed_end, t0)
         ms = max([t0] + [pt[1] for pt in planned.values()] + list(fixed_end.values()))
         total = sum(pt[1] for pt in planned.values())
         if best is None or (ms, total) < (best[0], best[1]):
@@ -325,140 +324,3 @@ def _latest_finish(m: Mission, tasks: dict[str, Task], fixed_end: dict[str, floa
     for t in tasks:
         visit(t)
     return lft
-
-
-class _Graph:
-    """The precedence among the tasks being planned (the same for every pass of a plan)."""
-
-    def __init__(self, tasks: dict[str, Task]):
-        self.pending0 = {t: sum(1 for d in task.deps if d in tasks) for t, task in tasks.items()}
-        self.succ: dict[str, list[str]] = {t: [] for t in tasks}
-        for t, task in tasks.items():
-            for d in task.deps:
-                if d in self.succ:
-                    self.succ[d].append(t)
-        self.roots = sorted(t for t, n in self.pending0.items() if n == 0)
-
-
-def _activity_order(graph: _Graph, prio: dict[str, float],
-                    rng: random.Random | None) -> list[str]:
-    """A topological order: by latest finish (rng None), or drawn with weights favouring it."""
-    pending = dict(graph.pending0)
-    succ = graph.succ
-    eligible = list(graph.roots)  # kept sorted
-    out = []
-    while eligible:
-        if rng is None:
-            pick = min(eligible, key=lambda t: (prio[t], t))
-        else:  # rng.choices(eligible, weights), spelled out: half the time, the same draws
-            p = [prio[t] for t in eligible]
-            worst = max(p)
-            cum = list(accumulate([worst - x + 1.0 for x in p]))
-            pick = eligible[bisect_right(cum, rng.random() * (cum[-1] + 0.0), 0, len(cum) - 1)]
-        eligible.remove(pick)
-        out.append(pick)
-        for s in succ[pick]:
-            pending[s] -= 1
-            if pending[s] == 0:
-                insort(eligible, s)
-    return out
-
-
-class _PlanTable:
-    """What every pass of one plan needs about each task and robot, worked out once: where a
-    task starts and ends, its nominal duration per coalition speed, its roles scarcest first
-    with the robots able to fill each, who failed it; each robot's speed and sort key."""
-
-    def __init__(self, m: Mission, b: Beliefs, tasks: dict[str, Task], robots: tuple[str, ...]):
-        self.m, self.tasks = m, tasks
-        self.zero = m.zero_travel
-        self.speed = {r: max(m.robot_type(r).speed, 1e-6) for r in robots}
-        self.type_speed = {r: m.robot_type(r).speed for r in robots}
-        self.key = {r: robot_sort_key(r) for r in robots}
-        self.start = {t: m.task_start(task) for t, task in tasks.items()}
-        self.end = {t: m.task_end(task) for t, task in tasks.items()}
-        self.penalized = {t: b.tasks[t].penalized for t in tasks}
-        self._durations: dict[tuple[str, float], float] = {}
-        by_caps: dict[tuple[str, ...], tuple[str, ...]] = {}
-
-        def capable(caps: tuple[str, ...]) -> tuple[str, ...]:
-            got = by_caps.get(caps)
-            if got is None:
-                got = by_caps[caps] = tuple(r for r in robots if m.robot_type(r).has_all(caps))
-            return got
-
-        # per task: (role count, robots able to fill it) per role, scarcest role first
-        self.roles: dict[str, list[tuple[int, tuple[str, ...]]]] = {}
-        for t, task in tasks.items():
-            order = sorted(range(len(task.roles)), key=lambda i: len(capable(task.roles[i].caps)))
-            self.roles[t] = [(task.roles[i].count, capable(task.roles[i].caps)) for i in order]
-
-    def duration(self, tid: str, speed: float) -> float:
-        got = self._durations.get((tid, speed))
-        if got is None:
-            got = self._durations[(tid, speed)] = execution_time(self.m, self.tasks[tid], speed)
-        return got
-
-
-def _list_schedule(table: _PlanTable, order: list[str], base: dict[str, _Slot],
-                   fixed_end: dict[str, float], t0: float) -> dict[str, tuple]:
-    """Serial list schedule in `order`: task -> (start, finish, members)."""
-    free_at = {r: s.free_at for r, s in base.items()}
-    pos = {r: s.pos for r, s in base.items()}
-    finish: dict[str, float] = {}
-    planned: dict[str, tuple] = {}
-    tasks = table.tasks
-    for tid in order:
-        task = tasks[tid]
-        es = t0 if task.window is None else max(t0, task.window[0])
-        for d in task.deps:
-            es = max(es, finish.get(d, fixed_end.get(d, t0)))
-        chosen = _choose_members(table, tid, free_at, pos)
-        if chosen is None:
-            continue
-        start = max([es] + [a for _, a in chosen])
-        members = tuple(r for r, _ in chosen)
-        speed = min(table.type_speed[r] for r in members)
-        end = start + table.duration(tid, speed)
-        finish[tid] = end
-        planned[tid] = (start, end, members)
-        end_pos = table.end[tid]
-        for r in members:
-            free_at[r] = end
-            pos[r] = end_pos
-    return planned
-
-
-def _choose_members(table: _PlanTable, tid: str, free_at: dict[str, float],
-                    pos: dict[str, Point]) -> list[tuple[str, float]] | None:
-    """Per role (scarcest first), the robots that can be at the task's start soonest (ties:
-    robot order)."""
-    sx, sy = table.start[tid]
-    penalized = table.penalized[tid]
-    zero = table.zero
-    speed, key = table.speed, table.key
-    hypot = math.hypot
-    used: set[str] = set()
-    chosen: list[tuple[str, float]] = []
-    for count, able in table.roles[tid]:
-        cands = []
-        for r in able:
-            if r in used:
-                continue
-            if zero:
-                arrive = free_at[r] + 0.0
-            else:
-                px, py = pos[r]
-                arrive = free_at[r] + hypot(px - sx, py - sy) / speed[r]
-            # A robot that failed this task comes after every other, but when it is the only
-            # one left it is planned for its real arrival, not FAILURE_PENALTY later (the team
-            # waited that long for it before).
-            rank = arrive + FAILURE_PENALTY if r in penalized else arrive
-            cands.append((rank, key[r], arrive, r))
-        if len(cands) < count:
-            return None
-        # most roles want one robot: the least candidate, without sorting them all
-        for _, _, arrive, r in ([min(cands)] if count == 1 else sorted(cands)[:count]):
-            used.add(r)
-            chosen.append((r, arrive))
-    return chosen
