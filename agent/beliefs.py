@@ -28,6 +28,16 @@ class TaskState:
     progress_at: float = -1.0
     progress_by: tuple[str, ...] = ()
 
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in _FACTS:
+            owner = self.__dict__.get("_owner")
+            if owner is not None:  # (None while the dataclass initialises)
+                owner._fact_set(self, name, value)
+        object.__setattr__(self, name, value)
+
+
+_FACTS = frozenset(("achieved", "achieved_at", "started_at"))
+
 
 @dataclass
 class OpenAuction:
@@ -65,6 +75,19 @@ class Beliefs:
         self.mission = mission
         self.me = me
         self.tasks: dict[str, TaskState] = {t.id: TaskState(t) for t in mission.tasks}
+        for ts in self.tasks.values():
+            object.__setattr__(ts, "_owner", self)
+        # Per task, how many of its predecessors are not achieved yet, and who waits on each
+        # task: `deps_done` reads a count instead of going over the predecessors every time.
+        self._undone_deps: dict[str, int] = {t.id: len(set(t.deps)) for t in mission.tasks}
+        self._dependents: dict[str, list[str]] = {t.id: [] for t in mission.tasks}
+        # Bumped whenever a task's achieved, achieved_at or started_at is set (by whoever sets
+        # it): a plan's deviation watch reads only these, the robots alive and the penalties,
+        # and `version` (bumped by every coalition message too) would wake it far more often.
+        self.facts_version = 0
+        for t in mission.tasks:
+            for d in set(t.deps):
+                self._dependents[d].append(t.id)
         self.alive: set[str] = {me}
         self.peers: dict[str, PeerView] = {
             r.id: PeerView(r.id, (r.pose[0], r.pose[1]), anchor=(r.pose[0], r.pose[1]))
@@ -91,12 +114,24 @@ class Beliefs:
         self._alive_order: tuple[str, ...] = ()
         self._alive_order_key = -1
 
+    def _fact_set(self, ts: TaskState, name: str, value: object) -> None:
+        """`ts.name` is being set to `value` (TaskState.__setattr__): keep the counts."""
+        self.facts_version += 1
+        if name == "achieved" and bool(value) != ts.achieved:
+            delta = -1 if value else 1
+            for t in self._dependents[ts.task.id]:
+                self._undone_deps[t] += delta
+
     # ---------------------------------------------------------------- tasks
     def achieved(self, task_id: str) -> bool:
         return self.tasks[task_id].achieved
 
     def deps_done(self, task: Task) -> bool:
-        return all(self.tasks[d].achieved for d in task.deps)
+        return self._undone_deps[task.id] == 0
+
+    def undone_deps(self) -> dict[str, int]:
+        """Task -> how many of its predecessors are not achieved yet (read-only)."""
+        return self._undone_deps
 
     def mark_achieved(self, task_id: str, now: float) -> bool:
         ts = self.tasks[task_id]

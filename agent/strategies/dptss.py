@@ -126,11 +126,14 @@ class Dptss(Strategy):
         """When reality departed from the plan by more than the tolerance, or None.
 
         The checks run in a fixed order and the first that fails answers. Those that read only
-        beliefs are worked out once per plan and belief version (`_deviation_watch`); those
+        beliefs are worked out once per plan and state of those beliefs (`_deviation_watch`); those
         that read the clock ("not started by its planned start plus the tolerance") are kept as
         thresholds, so a robot hearing call after call at new instants, with nothing else
         changed, answers from them without going over the mission again."""
-        key = (self._plan_serial, self.view.beliefs.version)
+        b = self.view.beliefs
+        # (what the watch reads: the plan, the tasks' starts and achievements, the robots alive,
+        # the penalties; not the coalitions, whose messages bump `version` far more often)
+        key = (self._plan_serial, b.facts_version, b.alive_version, len(b.alive), b.penalties)
         if self._watch_key != key:
             self._watch, self._watch_key = self._deviation_watch(), key
         first_due, timed, fact = self._watch
@@ -220,9 +223,11 @@ class Dptss(Strategy):
         short = tuple((c.task, c.auction_id, tuple(sorted(c.members.items())))
                       for c in sorted((c for c in b.coalitions.values() if c.state == "short"),
                                       key=lambda c: c.task))
-        tasks = b.tasks
+        tasks, live, undone = b.tasks, b.live_tasks(), b.undone_deps()
+        # (`b.live_coalition(t) is None` and `b.deps_done`, spelled out: this goes over the
+        # whole plan for every belief version of every robot)
         open_ = tuple(t for t in plan.order if not tasks[t].achieved
-                      and b.live_coalition(t) is None and b.deps_done(tasks[t].task))
+                      and ((c := live.get(t)) is None or not c.live) and undone[t] == 0)
         nextable = () if plan.mode == "pool" else tuple(_busy_with_one(b))
         return (plan.serial, when, free, nextable, short, open_)
 
