@@ -315,16 +315,25 @@ class Controller:
             return min(distance(p, q) for q in others)
 
         cands = [(x, y) for x in xs for y in ys]
-        roomy = [p for p in cands if room(p) >= need]
         box = self._object_pos() if t.type == "push" else None
-        if box is not None and roomy:
-            # A free point the box can get to: pushed through the boxes already at the zone's
-            # edge, box-t79 (50 robots) stuck there for 330 s, a coalition after another.
-            crowd = self._crowd()
-            way = [p for p in roomy if _box_can_reach(box, p, crowd)]
-            roomy = way or roomy
-        if roomy:
-            return min(roomy, key=lambda p: (distance(p, near or centre), distance(p, centre), p))
+        # The nearest roomy point, and for a push the nearest roomy one the box can get to
+        # (pushed through the boxes already at the zone's edge, box-t79 (50 robots) stuck there
+        # for 330 s, a coalition after another): the points in order of preference, checked
+        # until the answer is known rather than every point of a filled zone checked.
+        first_roomy = None
+        crowd = None
+        for p in sorted(cands, key=lambda p: (distance(p, near or centre), distance(p, centre),
+                                              p)):
+            if room(p) < need:
+                continue
+            if box is None:
+                return p
+            if first_roomy is None:
+                first_roomy, crowd = p, self._crowd()
+            if _box_can_reach(box, p, crowd):
+                return p
+        if first_roomy is not None:  # none reachable: the nearest roomy point all the same
+            return first_roomy
         return max(cands, key=lambda p: (room(p), -distance(p, centre)))
 
     def _crowd(self) -> list[tuple[Point, float]]:

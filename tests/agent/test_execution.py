@@ -246,3 +246,81 @@ def test_a_carrier_stuck_short_of_a_crowded_zone_drives_to_the_free_point_neares
         out += ctl.on_body(Body(x=2.3 + 0.3 * (k % 2), y=9.0 - 0.2 * k, moving=True,
                                 carrying="it"), 56.0 + k * REAPPROACH_AFTER / 4)
     assert [c.kind for c in out] == ["goto"] and zone.contains(out[0].x, out[0].y)
+
+
+def _reference_drop_point(ctl, near=None):
+    """`Controller.drop_point` as it was written before issue 17: every roomy point of the
+    zone checked for a way in, then the nearest taken."""
+    from agent import execution as ex
+
+    m, t = ctl.mission, ctl.task
+    rect = m.arena.zone(t.target).rect
+    centre = rect.center
+    half, need = max(m.box(t.object).size) / 2.0 + ex.BOX_EDGE, ex.BOX_CLEARANCE
+    others = [p for oid, p in ctl.objects.items() if oid != t.object
+              and rect.contains(p[0], p[1], -need)]
+    if not others:
+        return centre
+    xs = ex._grid(rect.xmin + half, rect.xmax - half) or [centre[0]]
+    ys = ex._grid(rect.ymin + half, rect.ymax - half) or [centre[1]]
+
+    def room(p):
+        return min(ex.distance(p, q) for q in others)
+
+    cands = [(x, y) for x in xs for y in ys]
+    roomy = [p for p in cands if room(p) >= need]
+    box = ctl._object_pos()
+    if box is not None and roomy:
+        crowd = ctl._crowd()
+        roomy = [p for p in roomy if ex._box_can_reach(box, p, crowd)] or roomy
+    if roomy:
+        return min(roomy, key=lambda p: (ex.distance(p, near or centre),
+                                         ex.distance(p, centre), p))
+    return max(cands, key=lambda p: (room(p), -ex.distance(p, centre)))
+
+
+def test_drop_points_are_the_nearest_reachable_ones_found_without_checking_every_point(
+        monkeypatch):
+    import random
+
+    from agent import execution as ex
+    from missions.model import Box, Rect, Task, Zone
+    from tests.world.builders import PUSHER, mission, role
+
+    zone = Rect(10.0, 4.0, 14.0, 7.0)
+    rng = random.Random(4)
+    for case in range(40):
+        row = {f"w{i}": (rng.uniform(9.8, 14.2), rng.uniform(3.8, 7.2))
+               for i in range(rng.randint(0, 12))}
+        start = (rng.uniform(1.0, 19.0), rng.uniform(1.0, 13.0))
+        boxes = [Box("b", start, (0.6, 0.6), 5.0, 0.5)] + \
+            [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in row.items()]
+        m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes, zones=[Zone("z", zone)],
+                    size=(20.0, 14.0), tasks=[Task("p", "push", (role("push"),), object="b",
+                                                    target="z")])
+        ctl = Controller(m, "r1", m.tasks[0], objects={"b": start, **row})
+        near = None if case % 2 else (rng.uniform(9.0, 15.0), rng.uniform(3.0, 8.0))
+        checks = []
+        real = ex._box_can_reach
+        monkeypatch.setattr(ex, "_box_can_reach", lambda *a: checks.append(1) or real(*a))
+        got = ctl.drop_point(near)
+        monkeypatch.setattr(ex, "_box_can_reach", real)
+        assert got == _reference_drop_point(ctl, near), case
+    # the row along the north edge: the answer is the first roomy point with a way in, and
+    # only the roomy points nearer the centre than it were checked
+    row = {f"w{i}": (10.4 + 0.7 * i, 6.4) for i in range(4)}
+    boxes = [Box("b", (12.0, 12.0), (0.6, 0.6), 5.0, 0.5)] + \
+        [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in row.items()]
+    m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes, zones=[Zone("z", zone)],
+                size=(20.0, 14.0), tasks=[Task("p", "push", (role("push"),), object="b",
+                                                target="z")])
+    ctl = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0), **row})
+    checks = []
+    real = ex._box_can_reach
+    monkeypatch.setattr(ex, "_box_can_reach", lambda *a: checks.append(1) or real(*a))
+    ctl.drop_point()
+    monkeypatch.setattr(ex, "_box_can_reach", real)
+    roomy = sum(1 for x in ex._grid(10.0 + 0.3 + ex.BOX_EDGE, 14.0 - 0.3 - ex.BOX_EDGE)
+                for y in ex._grid(4.0 + 0.3 + ex.BOX_EDGE, 7.0 - 0.3 - ex.BOX_EDGE)
+                if min(math.dist((x, y), q) for q in row.values()) >= ex.BOX_CLEARANCE)
+    assert 0 < len(checks) < roomy
