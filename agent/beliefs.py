@@ -85,6 +85,8 @@ class Beliefs:
         # it): a plan's deviation watch reads only these, the robots alive and the penalties,
         # and `version` (bumped by every coalition message too) would wake it far more often.
         self.facts_version = 0
+        self._achieved_key = -1
+        self._achieved_ids: tuple[str, ...] = ()
         for t in mission.tasks:
             for d in set(t.deps):
                 self._dependents[d].append(t.id)
@@ -156,6 +158,13 @@ class Beliefs:
             ts.penalized |= new
             self.penalties += 1
             self.version += 1
+
+    def achieved_ids(self) -> tuple[str, ...]:
+        """The achieved tasks' ids, sorted (cached per `facts_version`)."""
+        if self._achieved_key != self.facts_version:
+            self._achieved_ids = tuple(sorted(t for t, s in self.tasks.items() if s.achieved))
+            self._achieved_key = self.facts_version
+        return self._achieved_ids
 
     def remaining(self) -> list[str]:
         return [t for t, s in self.tasks.items() if not s.achieved]

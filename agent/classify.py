@@ -124,6 +124,8 @@ class Classifier:
         self._critical_key: tuple | None = None
         self.version = 0  # bumped whenever some task changes class
         self._critical: list[tuple[str, float]] = []
+        self._plan_tasks_key: tuple | None = None
+        self._plan_tasks: list[str] = []
 
     def touch(self, task_id: str) -> None:
         self._dirty.add(task_id)
@@ -182,6 +184,15 @@ class Classifier:
         """Fleet-wide (not only this robot's) tasks a look-ahead schedules: not achieved, not
         started (per the world), executable, and not waiting on a task that can never run."""
         self.refresh()
+        b = self.b
+        # It reads only the tasks' achievements and starts, the closed tasks and the robots
+        # alive (executability): every look-ahead asks, but these change far less often.
+        key = (b.facts_version, b.alive_version, len(b.alive), len(b.closed))
+        if key != self._plan_tasks_key:
+            self._plan_tasks, self._plan_tasks_key = self._eligible_for_plan(), key
+        return list(self._plan_tasks)
+
+    def _eligible_for_plan(self) -> list[str]:
         b = self.b
         owned = {t for t, s in b.tasks.items() if s.started_at >= 0}
         out: list[str] = []

@@ -139,7 +139,7 @@ def _fixed(b: Beliefs, task_id: str, now: float) -> FixedTask:
 def plan_inputs(b: Beliefs, cls: Classifier, t0: float, fixed: list[FixedTask]) -> tuple:
     """The shared beliefs a plan depends on (memo key and seed source); `fixed` is
     `fixed_tasks(b, t0)`."""
-    achieved = tuple(sorted(t for t, s in b.tasks.items() if s.achieved))
+    achieved = b.achieved_ids()
     held = tuple(sorted((f.task, round(f.end, 6), f.members) for f in fixed))
     free = tuple(sorted(t for t in cls.eligible_for_plan()))
     alive = tuple(sorted(b.alive))

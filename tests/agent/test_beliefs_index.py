@@ -43,3 +43,28 @@ def test_counts_follow_achievements_set_directly_and_taken_back():
     first.world_robots = ("r1",)  # (not a fact the deviation watch reads)
     assert b.facts_version == before + 3
 
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000), tasks=st.integers(1, 30))
+def test_the_plan_s_tasks_and_the_achieved_ones_follow_every_fact(seed, tasks):
+    from agent.classify import Classifier
+
+    m = random_mission(tasks, 4, seed=seed)
+    b = Beliefs(m, m.robots[0].id)
+    for r in m.robots:
+        b.peer_joined(r.id)
+    cls = Classifier(b)
+    rng = random.Random(seed)
+    for step in range(12):
+        ts = b.tasks[rng.choice([t.id for t in m.tasks])]
+        what = rng.random()
+        if what < 0.3:
+            ts.started_at = float(step)
+        elif what < 0.6:
+            b.mark_achieved(ts.task.id, float(step))
+        elif what < 0.7:
+            ts.started_at = -1.0  # (given up: free to plan again)
+        elif what < 0.8 and len(b.alive) > 1:
+            b.peer_lost(sorted(b.alive - {b.me})[0])
+        assert cls.eligible_for_plan() == cls._eligible_for_plan()
+        assert b.achieved_ids() == tuple(sorted(t for t, s in b.tasks.items() if s.achieved))
