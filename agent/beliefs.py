@@ -106,6 +106,8 @@ class Beliefs:
         self.penalties = 0  # bumped when a robot is penalised for a task (plans must follow)
         self._index_version = -1
         self._live: dict[str, Coalition] = {}
+        self._ordered: list[Coalition] = []
+        self._same: tuple[int, ...] = ()  # ids of the coalitions `_ordered` was sorted from
         self._members: dict[str, list[Coalition]] | None = None
         self._busy: frozenset[str] | None = None
         self._short: tuple | None = None
@@ -220,16 +222,23 @@ class Beliefs:
         if self._index_version == self.version:
             return
         self._index_version = self.version
-        for a, c in self.coalitions.items():
-            if not c.live:
-                self.ended.add(a)
-        self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
-        live: dict[str, Coalition] = {}
-        self._ordered = sorted(self.coalitions.values(),
-                               key=lambda c: (c.formed_at, c.auction_id))
-        for c in self._ordered:
-            live.setdefault(c.task, c)
-        self._live = live
+        dead = [a for a, c in self.coalitions.items() if c.state not in LIVE_STATES]
+        if dead:
+            self.ended.update(dead)
+            # (a new dict, not deletions: a caller may be iterating over the old one)
+            self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
+        # Most versions are joins, readiness, members leaving: the same coalitions as at the
+        # last rebuild, so the same order and the same coalition per task (their sort keys
+        # never change); only the member-based indexes below are rebuilt.
+        same = tuple(map(id, self.coalitions.values()))
+        if same != self._same:
+            self._same = same
+            live: dict[str, Coalition] = {}
+            self._ordered = sorted(self.coalitions.values(),
+                                   key=lambda c: (c.formed_at, c.auction_id))
+            for c in self._ordered:
+                live.setdefault(c.task, c)
+            self._live = live
         self._members = None  # built on first use: most versions never need it
         self._busy = None
         self._short = None

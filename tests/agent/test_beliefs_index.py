@@ -68,3 +68,32 @@ def test_the_plan_s_tasks_and_the_achieved_ones_follow_every_fact(seed, tasks):
             b.peer_lost(sorted(b.alive - {b.me})[0])
         assert cls.eligible_for_plan() == cls._eligible_for_plan()
         assert b.achieved_ids() == tuple(sorted(t for t, s in b.tasks.items() if s.achieved))
+
+
+def test_the_coalition_indexes_follow_births_deaths_and_members():
+    from agent.coalition import Coalition
+
+    m = random_mission(12, 6, seed=1)
+    b = Beliefs(m, m.robots[0].id)
+    tids = [t.id for t in m.tasks]
+
+    def add(aid, task, members, at):
+        b.coalitions[aid] = Coalition(task, aid, leader=members[0],
+                                      members={r: 0 for r in members}, formed_at=at)
+        b.version += 1
+
+    add("a2", tids[0], ["r2"], 2.0)
+    add("a1", tids[0], ["r1"], 1.0)
+    assert b.live_coalition(tids[0]).auction_id == "a1"  # the older one holds the task
+    ordered = b._ordered
+    b.coalitions["a1"].members["r3"] = 0  # (a join: the same coalitions)
+    b.version += 1
+    assert [c.auction_id for c in b.commitments("r3")] == ["a1"]
+    assert b._ordered is ordered  # (nothing sorted again for a join)
+    b.coalitions["a1"].move("disbanded", 3.0)
+    b.version += 1
+    assert b.live_coalition(tids[0]).auction_id == "a2" and "a1" in b.ended
+    assert b.commitments("r3") == [] and "a1" not in b.coalitions
+    add("a0", tids[0], ["r4"], 0.5)
+    assert b.live_coalition(tids[0]).auction_id == "a0"
+    assert b.busy_robots() == {"r2", "r4"}
