@@ -25,10 +25,11 @@ from .costs import FAILURE_PENALTY, execution_time
 from .mission_memo import MissionMemo
 
 # A role with at least this many candidates is evaluated on arrays: below it the loop is
-# cheaper than numpy's fixed cost per call (measured: equal near 40 candidates).
-VECTOR_MIN = 40
-# ... and the weighted draws of a pass over at least this many tasks.
-ARRAY_DRAWS_MIN = 64
+# cheaper than numpy's fixed cost per call (a role of 50: 57 us on arrays, 86 us in the loop,
+# on a loaded machine; whole plans of 60 robots were no faster at 40).
+VECTOR_MIN = 64
+# ... and a weighted draw among at least this many eligible tasks (the same reasoning).
+ARRAY_DRAWS_MIN = 96
 
 
 class Graph:
@@ -49,25 +50,38 @@ def activity_order(graph: Graph, prio: dict[str, float],
     """A topological order: by latest finish (rng None), or drawn with weights favouring it."""
     if rng is None:
         return _order_by_priority(graph, prio)
-    if len(graph.pending0) >= ARRAY_DRAWS_MIN:
-        return _order_drawn_on_arrays(graph, prio, rng)
     pending = dict(graph.pending0)
     succ = graph.succ
-    eligible = list(graph.roots)  # kept sorted
+    eligible = list(graph.roots)  # kept sorted, their priorities `p` beside them
+    p = [prio[t] for t in eligible]
     out = []
     while eligible:
         # rng.choices(eligible, weights), spelled out: half the time, the same draws
-        p = [prio[t] for t in eligible]
-        worst = max(p)
-        cum = list(accumulate([worst - x + 1.0 for x in p]))
-        pick = eligible[bisect_right(cum, rng.random() * (cum[-1] + 0.0), 0, len(cum) - 1)]
-        eligible.remove(pick)
+        if len(p) >= ARRAY_DRAWS_MIN:
+            i = _draw_on_arrays(p, rng.random())
+        else:
+            worst = max(p)
+            cum = list(accumulate([worst - x + 1.0 for x in p]))
+            i = bisect_right(cum, rng.random() * (cum[-1] + 0.0), 0, len(cum) - 1)
+        pick = eligible.pop(i)
+        del p[i]
         out.append(pick)
         for s in succ[pick]:
             pending[s] -= 1
             if pending[s] == 0:
-                insort(eligible, s)
+                j = bisect_left(eligible, s)
+                eligible.insert(j, s)
+                p.insert(j, prio[s])
     return out
+
+
+def _draw_on_arrays(p: list[float], u: float) -> int:
+    """The draw of `activity_order` over many eligible tasks, with the weights and their
+    running sums on arrays: `np.cumsum` adds left to right as `accumulate` does, so the sums,
+    and the task the draw lands on, are the same."""
+    w = np.array(p)
+    cum = np.cumsum((w.max() - w) + 1.0)
+    return min(int(np.searchsorted(cum, u * (cum[-1] + 0.0), side="right")), len(p) - 1)
 
 
 def _order_by_priority(graph: Graph, prio: dict[str, float]) -> list[str]:
@@ -83,32 +97,6 @@ def _order_by_priority(graph: Graph, prio: dict[str, float]) -> list[str]:
             pending[s] -= 1
             if pending[s] == 0:
                 heapq.heappush(heap, (prio[s], s))
-    return out
-
-
-def _order_drawn_on_arrays(graph: Graph, prio: dict[str, float],
-                           rng: random.Random) -> list[str]:
-    """The weighted draws of `activity_order` with the weights and their running sums on
-    arrays: `np.cumsum` adds left to right as `accumulate` does, so the sums, and the task
-    each draw lands on, are the same."""
-    pending = dict(graph.pending0)
-    succ = graph.succ
-    eligible = list(graph.roots)  # kept sorted, `p` beside it
-    p = np.array([prio[t] for t in eligible])
-    out = []
-    while eligible:
-        cum = np.cumsum((p.max() - p) + 1.0)
-        i = min(int(np.searchsorted(cum, rng.random() * (cum[-1] + 0.0), side="right")),
-                len(eligible) - 1)
-        pick = eligible.pop(i)
-        p = np.delete(p, i)
-        out.append(pick)
-        for s in succ[pick]:
-            pending[s] -= 1
-            if pending[s] == 0:
-                j = bisect_left(eligible, s)
-                eligible.insert(j, s)
-                p = np.insert(p, j, prio[s])
     return out
 
 
@@ -231,10 +219,12 @@ class _State:
             self.free_at[r] = end
             self.pos[r] = end_pos
         arr = table._arrays
-        if arr is not None:
-            rows = [arr.index[r] for r in members]
-            self.free_arr[rows] = end
-            self.place[rows] = arr.dist.place(end_pos)
+        if arr is not None:  # (one item at a time: cheaper than numpy's fancy indexing)
+            place = arr.dist.place(end_pos)
+            for r in members:
+                i = arr.index[r]
+                self.free_arr[i] = end
+                self.place[i] = place
 
 
 def list_schedule(table: PlanTable, order: list[str], base: dict,
