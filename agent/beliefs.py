@@ -28,6 +28,16 @@ class TaskState:
     progress_at: float = -1.0
     progress_by: tuple[str, ...] = ()
 
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in _FACTS:
+            owner = self.__dict__.get("_owner")
+            if owner is not None:  # (None while the dataclass initialises)
+                owner._fact_set(self, name, value)
+        object.__setattr__(self, name, value)
+
+
+_FACTS = frozenset(("achieved", "achieved_at", "started_at"))
+
 
 @dataclass
 class OpenAuction:
@@ -65,6 +75,21 @@ class Beliefs:
         self.mission = mission
         self.me = me
         self.tasks: dict[str, TaskState] = {t.id: TaskState(t) for t in mission.tasks}
+        for ts in self.tasks.values():
+            object.__setattr__(ts, "_owner", self)
+        # Per task, how many of its predecessors are not achieved yet, and who waits on each
+        # task: `deps_done` reads a count instead of going over the predecessors every time.
+        self._undone_deps: dict[str, int] = {t.id: len(set(t.deps)) for t in mission.tasks}
+        self._dependents: dict[str, list[str]] = {t.id: [] for t in mission.tasks}
+        # Bumped whenever a task's achieved, achieved_at or started_at is set (by whoever sets
+        # it): a plan's deviation watch reads only these, the robots alive and the penalties,
+        # and `version` (bumped by every coalition message too) would wake it far more often.
+        self.facts_version = 0
+        self._achieved_key = -1
+        self._achieved_ids: tuple[str, ...] = ()
+        for t in mission.tasks:
+            for d in set(t.deps):
+                self._dependents[d].append(t.id)
         self.alive: set[str] = {me}
         self.peers: dict[str, PeerView] = {
             r.id: PeerView(r.id, (r.pose[0], r.pose[1]), anchor=(r.pose[0], r.pose[1]))
@@ -81,6 +106,8 @@ class Beliefs:
         self.penalties = 0  # bumped when a robot is penalised for a task (plans must follow)
         self._index_version = -1
         self._live: dict[str, Coalition] = {}
+        self._ordered: list[Coalition] = []
+        self._same: tuple[int, ...] = ()  # ids of the coalitions `_ordered` was sorted from
         self._members: dict[str, list[Coalition]] | None = None
         self._busy: frozenset[str] | None = None
         self._short: tuple | None = None
@@ -91,12 +118,24 @@ class Beliefs:
         self._alive_order: tuple[str, ...] = ()
         self._alive_order_key = -1
 
+    def _fact_set(self, ts: TaskState, name: str, value: object) -> None:
+        """`ts.name` is being set to `value` (TaskState.__setattr__): keep the counts."""
+        self.facts_version += 1
+        if name == "achieved" and bool(value) != ts.achieved:
+            delta = -1 if value else 1
+            for t in self._dependents[ts.task.id]:
+                self._undone_deps[t] += delta
+
     # ---------------------------------------------------------------- tasks
     def achieved(self, task_id: str) -> bool:
         return self.tasks[task_id].achieved
 
     def deps_done(self, task: Task) -> bool:
-        return all(self.tasks[d].achieved for d in task.deps)
+        return self._undone_deps[task.id] == 0
+
+    def undone_deps(self) -> dict[str, int]:
+        """Task -> how many of its predecessors are not achieved yet (read-only)."""
+        return self._undone_deps
 
     def mark_achieved(self, task_id: str, now: float) -> bool:
         ts = self.tasks[task_id]
@@ -121,6 +160,13 @@ class Beliefs:
             ts.penalized |= new
             self.penalties += 1
             self.version += 1
+
+    def achieved_ids(self) -> tuple[str, ...]:
+        """The achieved tasks' ids, sorted (cached per `facts_version`)."""
+        if self._achieved_key != self.facts_version:
+            self._achieved_ids = tuple(sorted(t for t, s in self.tasks.items() if s.achieved))
+            self._achieved_key = self.facts_version
+        return self._achieved_ids
 
     def remaining(self) -> list[str]:
         return [t for t, s in self.tasks.items() if not s.achieved]
@@ -176,16 +222,23 @@ class Beliefs:
         if self._index_version == self.version:
             return
         self._index_version = self.version
-        for a, c in self.coalitions.items():
-            if not c.live:
-                self.ended.add(a)
-        self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
-        live: dict[str, Coalition] = {}
-        self._ordered = sorted(self.coalitions.values(),
-                               key=lambda c: (c.formed_at, c.auction_id))
-        for c in self._ordered:
-            live.setdefault(c.task, c)
-        self._live = live
+        dead = [a for a, c in self.coalitions.items() if c.state not in LIVE_STATES]
+        if dead:
+            self.ended.update(dead)
+            # (a new dict, not deletions: a caller may be iterating over the old one)
+            self.coalitions = {a: c for a, c in self.coalitions.items() if c.live}
+        # Most versions are joins, readiness, members leaving: the same coalitions as at the
+        # last rebuild, so the same order and the same coalition per task (their sort keys
+        # never change); only the member-based indexes below are rebuilt.
+        same = tuple(map(id, self.coalitions.values()))
+        if same != self._same:
+            self._same = same
+            live: dict[str, Coalition] = {}
+            self._ordered = sorted(self.coalitions.values(),
+                                   key=lambda c: (c.formed_at, c.auction_id))
+            for c in self._ordered:
+                live.setdefault(c.task, c)
+            self._live = live
         self._members = None  # built on first use: most versions never need it
         self._busy = None
         self._short = None
