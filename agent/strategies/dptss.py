@@ -132,8 +132,10 @@ class Dptss(Strategy):
         changed, answers from them without going over the mission again."""
         b = self.view.beliefs
         # (what the watch reads: the plan, the tasks' starts and achievements, the robots alive,
-        # the penalties; not the coalitions, whose messages bump `version` far more often)
-        key = (self._plan_serial, b.facts_version, b.alive_version, len(b.alive), b.penalties)
+        # the penalties, the optional tasks closed; not the coalitions, whose messages bump
+        # `version` far more often)
+        key = (self._plan_serial, b.facts_version, b.alive_version, len(b.alive), b.penalties,
+               len(b.closed))  # (an optional task closes by the clock, too: a window passed)
         if self._watch_key != key:
             self._watch, self._watch_key = self._deviation_watch(), key
         first_due, timed, fact = self._watch
