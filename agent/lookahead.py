@@ -36,7 +36,8 @@ from .classify import Classifier
 from .coalition import robot_sort_key
 from .costs import FAILURE_PENALTY, execution_time
 from .mission_memo import MissionMemo
-from .sgs import Job, Problem, critical_path_bound, improve
+from .sgs import Job, Problem, critical_path_bound
+from .sgs_ga import search
 
 MEMO_SIZE = 512
 
@@ -251,7 +252,7 @@ def _pool_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int,
         jobs.append(Job(execution_time(m, task, 1.0), tuple((pool_of[t], n) for t, n in need),
                         tuple(preds), release))
     prob = Problem(tuple(jobs), tuple(caps_by_type[t] for t in types), t0, tuple(res))
-    starts, ms = improve(prob, passes, seed, lower_bound=critical_path_bound(prob))
+    starts, ms = search(prob, passes, seed, lower_bound=critical_path_bound(prob))
     planned = {tid: PlannedTask(tid, starts[i], starts[i] + jobs[i].dur, (), pools_of_task[tid])
                for tid, i in index.items()}
     order = tuple(sorted(planned, key=lambda t: (planned[t].start, planned[t].finish, t)))

@@ -146,27 +146,53 @@ def makespan(prob: Problem, start: list[float]) -> float:
 def justify(prob: Problem, start: list[float], succs: list[list[int]]) -> list[float]:
     """Forward-backward improvement: right-justify every job (latest order first), then
     left-justify in the order of the right-justified starts. Never lengthens the schedule."""
-    n = len(prob.jobs)
-    if n == 0:
-        return start
-    ms = makespan(prob, start)
-    jobs = prob.jobs
-    # Backward pass in mirrored time tau = ms - t: successors become predecessors, the fixed
-    # reservations and the release times become a mirrored profile and deadlines.
-    rev_jobs = tuple(Job(j.dur, j.dem, tuple(succs[i]), 0.0) for i, j in enumerate(jobs))
-    rev_fixed = tuple((ms - e, ms - s, d) for s, e, d in prob.fixed)
-    rev = Problem(rev_jobs, prob.caps, 0.0, rev_fixed)
-    # Ties (zero-duration jobs) fall back on a topological rank so both lists stay
-    # precedence-feasible: successors first going backward, predecessors first going forward.
-    rank = {j: i for i, j in enumerate(topo_order(prob))}
-    by_finish = sorted(range(n), key=lambda j: (-(start[j] + jobs[j].dur), -start[j], -rank[j]))
-    rstart = serial_sgs(rev, by_finish)
-    back = [ms - (rstart[j] + jobs[j].dur) for j in range(n)]
-    if any(back[j] < jobs[j].release - EPS for j in range(n)):
-        return start  # the mirrored pass broke a release time: keep what we had
-    by_start = sorted(range(n), key=lambda j: (back[j], rank[j]))
-    fwd = serial_sgs(prob, by_start)
-    return fwd if makespan(prob, fwd) <= ms + EPS else start
+    return Justifier(prob, succs).justify(start)
+
+
+class Justifier:
+    """`justify` for many schedules of one problem: the mirrored jobs and the topological rank
+    are worked out once (a search justifies every schedule it decodes)."""
+
+    __slots__ = ("prob", "rev_jobs", "rank")
+
+    def __init__(self, prob: Problem, succs: list[list[int]]):
+        self.prob = prob
+        # Backward pass in mirrored time tau = ms - t: successors become predecessors.
+        self.rev_jobs = tuple(Job(j.dur, j.dem, tuple(succs[i]), 0.0)
+                              for i, j in enumerate(prob.jobs))
+        # Ties (zero-duration jobs) fall back on a topological rank so both lists stay
+        # precedence-feasible: successors first going backward, predecessors first going
+        # forward.
+        rank = [0] * len(prob.jobs)
+        for i, j in enumerate(topo_order(prob)):
+            rank[j] = i
+        self.rank = rank
+
+    def justify(self, start: list[float]) -> list[float]:
+        prob = self.prob
+        n = len(prob.jobs)
+        if n == 0:
+            return start
+        ms = makespan(prob, start)
+        jobs, rank = prob.jobs, self.rank
+        # The fixed reservations and the release times become a mirrored profile and
+        # deadlines.
+        rev_fixed = tuple((ms - e, ms - s, d) for s, e, d in prob.fixed)
+        rev = Problem(self.rev_jobs, prob.caps, 0.0, rev_fixed)
+        by_finish = sorted(range(n), key=lambda j: (-(start[j] + jobs[j].dur), -start[j],
+                                                    -rank[j]))
+        rstart = serial_sgs(rev, by_finish)
+        back = [ms - (rstart[j] + jobs[j].dur) for j in range(n)]
+        if any(back[j] < jobs[j].release - EPS for j in range(n)):
+            return start  # the mirrored pass broke a release time: keep what we had
+        fwd = serial_sgs(prob, self.start_order(back))
+        return fwd if makespan(prob, fwd) <= ms + EPS else start
+
+    def start_order(self, start: list[float]) -> list[int]:
+        """The jobs by start (topological rank on ties): a precedence-feasible activity list
+        that the serial SGS decodes to this schedule or an earlier one, when left-justified."""
+        rank = self.rank
+        return sorted(range(len(start)), key=lambda j: (start[j], rank[j]))
 
 
 def latest_finish(prob: Problem, succs: list[list[int]]) -> list[float]:
@@ -234,7 +260,8 @@ def improve(prob: Problem, passes: int, seed: int, lower_bound: float | None = N
     """
     succs = prob.succs()
     lft = latest_finish(prob, succs)
-    best = justify(prob, serial_sgs(prob, activity_list(prob, lft, succs)), succs)
+    just = Justifier(prob, succs)
+    best = just.justify(serial_sgs(prob, activity_list(prob, lft, succs)))
     best_ms = makespan(prob, best)
     rng = random.Random(seed)
     stale = 0
@@ -243,7 +270,7 @@ def improve(prob: Problem, passes: int, seed: int, lower_bound: float | None = N
             break
         if stale >= max(patience, passes // 2):
             break  # no better schedule in a long while: stop searching
-        cand = justify(prob, serial_sgs(prob, activity_list(prob, lft, succs, rng)), succs)
+        cand = just.justify(serial_sgs(prob, activity_list(prob, lft, succs, rng)))
         ms = makespan(prob, cand)
         if ms < best_ms - EPS:
             best, best_ms, stale = cand, ms, 0
