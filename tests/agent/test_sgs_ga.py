@@ -62,11 +62,11 @@ def j60_problem():
 
 
 def test_a_first_plan_on_j60_comes_closer_to_the_best_known_than_sampling():
-    # j6029_1: best known 115 (j60hrs.sm); 400 sampled passes stop at 128.
+    # j6029_1: best known 103 (j60hrs.sm); 400 sampled passes stop at 115, the GA at 107.
     b = j60_problem()
     plan = make_plan(b, Classifier(b), 0.0, 400)
     assert plan.mode == "pool"
-    assert plan.makespan <= 123.0
+    assert plan.makespan <= 110.0
 
 
 @settings(max_examples=30, deadline=None)
