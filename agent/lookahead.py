@@ -35,7 +35,8 @@ from .coalition import robot_sort_key
 from .costs import execution_time
 from .list_schedule import Graph, PlanTable, activity_order, list_schedule
 from .mission_memo import MissionMemo
-from .sgs import Job, Problem, critical_path_bound, improve
+from .sgs import Job, Problem, critical_path_bound
+from .sgs_ga import search
 
 MEMO_SIZE = 512
 
@@ -250,7 +251,7 @@ def _pool_plan(b: Beliefs, cls: Classifier, t0: float, passes: int, seed: int,
         jobs.append(Job(execution_time(m, task, 1.0), tuple((pool_of[t], n) for t, n in need),
                         tuple(preds), release))
     prob = Problem(tuple(jobs), tuple(caps_by_type[t] for t in types), t0, tuple(res))
-    starts, ms = improve(prob, passes, seed, lower_bound=critical_path_bound(prob))
+    starts, ms = search(prob, passes, seed, lower_bound=critical_path_bound(prob))
     planned = {tid: PlannedTask(tid, starts[i], starts[i] + jobs[i].dur, (), pools_of_task[tid])
                for tid, i in index.items()}
     order = tuple(sorted(planned, key=lambda t: (planned[t].start, planned[t].finish, t)))
