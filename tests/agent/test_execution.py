@@ -165,19 +165,27 @@ def test_a_body_standing_still_short_of_its_approach_goal_is_sent_there_again():
     assert ctl.on_body(short, 17.0) == [] and ctl.on_body(short, 21.9) == []
 
 
-def test_a_pushed_box_goes_to_a_free_spot_it_can_get_to_not_behind_the_boxes_at_the_edge():
-    """box-t79 (50 robots) was sent to the free point nearest its zone's centre, behind the
-    boxes already lying along the zone's edge, and stuck against them for 330 s."""
+def _pushed_box_mission(start: tuple[float, float], others: dict[str, tuple[float, float]]):
+    """One pusher, box "b" at `start` to push into zone "z" (10..14 x 4..7), other boxes at
+    `others` (lying in or by the zone)."""
     from missions.model import Box, Rect, Task, Zone
     from tests.world.builders import PUSHER, mission, role
 
+    boxes = [Box("b", start, (0.6, 0.6), 5.0, 0.5)] + \
+        [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in others.items()]
+    return mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes,
+                   zones=[Zone("z", Rect(10.0, 4.0, 14.0, 7.0))], size=(20.0, 14.0),
+                   tasks=[Task("p", "push", (role("push"),), object="b", target="z")])
+
+
+def test_a_pushed_box_goes_to_a_free_spot_it_can_get_to_not_behind_the_boxes_at_the_edge():
+    """box-t79 (50 robots) was sent to the free point nearest its zone's centre, behind the
+    boxes already lying along the zone's edge, and stuck against them for 330 s."""
+    from missions.model import Rect
+
     zone = Rect(10.0, 4.0, 14.0, 7.0)
     row = {f"w{i}": (10.4 + 0.7 * i, 6.4) for i in range(4)}  # along the north edge, to 12.8
-    boxes = [Box("b", (12.0, 12.0), (0.6, 0.6), 5.0, 0.5)] + \
-        [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in row.items()]
-    m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes, zones=[Zone("z", zone)],
-                size=(20.0, 14.0), tasks=[Task("p", "push", (role("push"),), object="b",
-                                                target="z")])
+    m = _pushed_box_mission((12.0, 12.0), row)
     ctl = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0), **row})
     x, y = ctl.drop_point()
     assert zone.contains(x, y) and x > 13.1, (x, y)  # the open lane east of the row
@@ -284,20 +292,14 @@ def test_drop_points_are_the_nearest_reachable_ones_found_without_checking_every
     import random
 
     from agent import execution as ex
-    from missions.model import Box, Rect, Task, Zone
-    from tests.world.builders import PUSHER, mission, role
 
-    zone = Rect(10.0, 4.0, 14.0, 7.0)
+    zone = _pushed_box_mission((0.0, 0.0), {}).arena.zone("z").rect
     rng = random.Random(4)
     for case in range(40):
         row = {f"w{i}": (rng.uniform(9.8, 14.2), rng.uniform(3.8, 7.2))
                for i in range(rng.randint(0, 12))}
         start = (rng.uniform(1.0, 19.0), rng.uniform(1.0, 13.0))
-        boxes = [Box("b", start, (0.6, 0.6), 5.0, 0.5)] + \
-            [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in row.items()]
-        m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes, zones=[Zone("z", zone)],
-                    size=(20.0, 14.0), tasks=[Task("p", "push", (role("push"),), object="b",
-                                                    target="z")])
+        m = _pushed_box_mission(start, row)
         ctl = Controller(m, "r1", m.tasks[0], objects={"b": start, **row})
         near = None if case % 2 else (rng.uniform(9.0, 15.0), rng.uniform(3.0, 8.0))
         checks = []
@@ -309,11 +311,7 @@ def test_drop_points_are_the_nearest_reachable_ones_found_without_checking_every
     # the row along the north edge: the answer is the first roomy point with a way in, and
     # only the roomy points nearer the centre than it were checked
     row = {f"w{i}": (10.4 + 0.7 * i, 6.4) for i in range(4)}
-    boxes = [Box("b", (12.0, 12.0), (0.6, 0.6), 5.0, 0.5)] + \
-        [Box(oid, p, (0.6, 0.6), 5.0, 0.5) for oid, p in row.items()]
-    m = mission([("r1", PUSHER, (3.0, 3.0))], boxes=boxes, zones=[Zone("z", zone)],
-                size=(20.0, 14.0), tasks=[Task("p", "push", (role("push"),), object="b",
-                                                target="z")])
+    m = _pushed_box_mission((12.0, 12.0), row)
     ctl = Controller(m, "r1", m.tasks[0], objects={"b": (12.0, 12.0), **row})
     checks = []
     real = ex._box_can_reach
