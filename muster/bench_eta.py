@@ -2,9 +2,10 @@
 
 Estimates scale measurements made on a 2-core machine (the one the figures in docs/ come from):
 
-- `bench quality`: j30 (480 instances of 30 activities) took 11 min with --jobs 2, i.e. about
-  2.75 CPU s per instance; single j60 and j120 instances took 1.9x and 4.5x a j30 one, so the
-  cost per instance grows as (activities / 30) ** 1.1. Workers beyond the cores add nothing.
+- `bench quality`: j30 (480 instances of 30 activities) took 21 min with --jobs 2 since the
+  first plan's genetic search (agent/sgs_ga.py), i.e. about 5.25 CPU s per instance; every
+  4th j60 instance (120) took 12.6 CPU s each, so the cost per instance grows as
+  (activities / 30) ** 1.25. Workers beyond the cores add nothing.
 - `bench scale` and `bench failover`: one `muster up` run at --speed 5 took about 1 min up to
   30 robots, 3 min at 50, 11 min at 100 (interpolated between, growing as the square of the
   fleet beyond 100); the sim time a run covers takes 5 / speed as long at another speed.
@@ -24,8 +25,8 @@ from __future__ import annotations
 
 import os
 
-QUALITY_CPU_S_J30 = 2.75  # CPU s per j30 instance, over the whole suite
-QUALITY_GROWTH = 1.1  # cost per instance ~ (activities / 30) ** this
+QUALITY_CPU_S_J30 = 5.25  # CPU s per j30 instance, over the whole suite
+QUALITY_GROWTH = 1.25  # cost per instance ~ (activities / 30) ** this
 UP_RUN_MIN = ((10, 1.0), (30, 1.0), (50, 3.0), (100, 11.0))  # robots -> wall min at speed 5
 UP_RUN_SPEED = 5.0
 SIM_RUN_S = 0.05  # wall s of one bench team-size run, fixed part ...

@@ -124,7 +124,7 @@ def _expected(insts: list[Instance], jobs: int) -> str:
     return expected_line(quality_minutes(len(insts), activities, jobs),
                          f"{len(insts)} instance{'s' if len(insts) > 1 else ''} of "
                          f"{activities} activities on {workers} "
-                         f"worker{'s' if workers > 1 else ''}; j30 took 11 min with --jobs 2 "
+                         f"worker{'s' if workers > 1 else ''}; j30 took 21 min with --jobs 2 "
                          "on 2 cores")
 
 

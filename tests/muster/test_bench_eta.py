@@ -16,10 +16,10 @@ from muster.errors import UsageError
 
 
 def test_the_estimates_give_back_what_was_measured() -> None:
-    assert quality_minutes(480, 30, jobs=2, cores=2) == pytest.approx(11.0)
-    assert quality_minutes(480, 30, jobs=8, cores=2) == pytest.approx(11.0)  # 2 cores
-    assert quality_minutes(480, 30, jobs=1, cores=2) == pytest.approx(22.0)
-    assert quality_minutes(480, 60, jobs=2, cores=2) > 2 * 11.0  # larger instances cost more
+    assert quality_minutes(480, 30, jobs=2, cores=2) == pytest.approx(21.0)
+    assert quality_minutes(480, 30, jobs=8, cores=2) == pytest.approx(21.0)  # 2 cores
+    assert quality_minutes(480, 30, jobs=1, cores=2) == pytest.approx(42.0)
+    assert quality_minutes(480, 60, jobs=2, cores=2) > 2 * 21.0  # larger instances cost more
     assert [up_run_minutes(n) for n in (10, 30, 50, 100)] == [1.0, 1.0, 3.0, 11.0]
     assert up_run_minutes(40) == pytest.approx(2.0) and up_run_minutes(200) == 44.0
     assert scale_minutes([10, 30], speed=5.0) == 2.0 and scale_minutes([50], 10.0) == 1.5
