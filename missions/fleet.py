@@ -40,7 +40,9 @@ def spread_poses(arena: Arena, n: int, region: Rect | None = None,
 
 def _grid(r: Rect, cells: int) -> list[Point]:
     w, h = r.size
-    cols = max(1, round(math.sqrt(cells * w / h)))
+    # (bounded: a sliver of an arena, 1e6 m by 1 cm, asked for ~1e7 columns and ran out of
+    # memory; a grid never needs more columns than a row of every cell and the margin)
+    cols = min(max(1, round(math.sqrt(cells * w / h))), 4 * cells + 64)
     rows = math.ceil(cells / cols)
     pts = [(r.xmin + (c + 0.5) * w / cols, r.ymin + (row + 0.5) * h / rows)
            for row in range(rows) for c in range(cols)]

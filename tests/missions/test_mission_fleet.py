@@ -78,6 +78,17 @@ def test_spread_poses_inside_and_clear(n: int, w: float, h: float, obstacle: boo
     assert spread_poses(arena, n) == poses
 
 
+def test_a_sliver_of_an_arena_still_gets_its_poses() -> None:
+    """1e6 m by 1 cm asked for a grid of millions of columns (a MemoryError, found by the
+    loader's mutation test): the grid is bounded by the cells it needs."""
+    from missions.fleet import _grid
+
+    arena = Arena(1e6, 0.01)
+    assert len(_grid(Rect(0.0, 0.0, 1e6, 0.01), 3)) <= 4 * 3 + 64  # (was 17,321 cells)
+    poses = spread_poses(arena, 3)
+    assert len(poses) == 3 and all(arena.inside(x, y) for x, y, _ in poses)
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(1, 40))
 def test_resize_random_missions(seed: int, n: int) -> None:
