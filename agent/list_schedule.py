@@ -15,7 +15,7 @@ import heapq
 from bisect import bisect_left, bisect_right, insort
 from itertools import accumulate
 
-import numpy as np
+from typing import TYPE_CHECKING
 
 from missions.model import Mission, Point, Task
 
@@ -23,6 +23,13 @@ from .beliefs import Beliefs
 from .coalition import robot_sort_key
 from .costs import FAILURE_PENALTY, execution_time
 from .mission_memo import MissionMemo
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported where arrays are used, never at module load: an agent process of an
+# ordinary team stays below both thresholds and should not pay numpy's ~10 MB per process
+# (tests/test_agent_imports.py).
 
 # A role with at least this many candidates is evaluated on arrays: below it the loop is
 # cheaper than numpy's fixed cost per call (a role of 50: 57 us on arrays, 86 us in the loop,
@@ -79,6 +86,7 @@ def _draw_on_arrays(p: list[float], u: float) -> int:
     """The draw of `activity_order` over many eligible tasks, with the weights and their
     running sums on arrays: `np.cumsum` adds left to right as `accumulate` does, so the sums,
     and the task the draw lands on, are the same."""
+    import numpy as np
     w = np.array(p)
     cum = np.cumsum((w.max() - w) + 1.0)
     return min(int(np.searchsorted(cum, u * (cum[-1] + 0.0), side="right")), len(p) - 1)
@@ -106,6 +114,7 @@ class _Distances:
     until first needed. Shared by every plan of the process, as the places repeat."""
 
     def __init__(self, m: Mission):
+        import numpy as np
         self.col = {t.id: j for j, t in enumerate(m.tasks)}
         self.starts = [m.task_start(t) for t in m.tasks]
         self.row: dict[Point, int] = {}
@@ -113,6 +122,7 @@ class _Distances:
         self.table = np.full((len(m.robots) + len(m.tasks) + 8, len(m.tasks)), np.nan)
 
     def place(self, p: Point) -> int:
+        import numpy as np
         i = self.row.get(p)
         if i is None:
             i = self.row[p] = len(self.places)
@@ -124,6 +134,7 @@ class _Distances:
 
     def column(self, task: str, rows: np.ndarray) -> np.ndarray:
         """Distances from the places `rows` to `task`'s start (filled where missing)."""
+        import numpy as np
         j = self.col[task]
         got = self.table[rows, j]
         missing = np.flatnonzero(np.isnan(got))
@@ -190,6 +201,7 @@ class _Arrays:
 
     def __init__(self, table: PlanTable, robots: tuple[str, ...],
                  by_caps: dict[tuple[str, ...], tuple[str, ...]]):
+        import numpy as np
         self.robots = robots
         self.index = {r: i for i, r in enumerate(robots)}
         self.speed = np.array([table.speed[r] for r in robots])
@@ -210,6 +222,7 @@ class _State:
         self.pos = {r: s.pos for r, s in base.items()}
         arr = table._arrays
         if arr is not None:
+            import numpy as np
             self.free_arr = np.array([self.free_at[r] for r in arr.robots])
             self.place = np.array([arr.dist.place(self.pos[r]) for r in arr.robots],
                                   dtype=np.int64)
@@ -304,6 +317,7 @@ def _role_on_arrays(table: PlanTable, tid: str, count: int, able: tuple[str, ...
                     used: set[str], state: _State) -> list[tuple[str, float]] | None:
     """`_role_in_loop` on arrays: the same sums of the same floats, the same order (rank,
     then robot order, which is unique per robot)."""
+    import numpy as np
     arr = table._arrays
     rows = arr.rows[able]
     if used:

@@ -15,7 +15,8 @@ HEAVY = ("numpy", "pymunk", "textual", "matplotlib", "ortools", "networkx")
 
 # What `muster agent` imports on its way to running (the CLI built for that command, the
 # command, the runtime and its bus), a mission loaded with its fleet spread over the arena, and
-# a decision core classifying its tasks.
+# a decision core classifying its tasks and planning for its team (a team this size plans
+# without arrays: agent/list_schedule.py).
 PROBE = """
 import json, sys
 import muster.cli
@@ -28,6 +29,9 @@ from missions.loader import loads_mission
 m = loads_mission(dumps_mission(random_mission(40, 20, seed=1)))
 core = DecisionCore(m, "r1")
 core.cls.eligible()
+core.b.alive |= {r.id for r in m.robots}
+from agent.lookahead import compute_plan
+assert compute_plan(core.b, core.cls, 0.0, 8).tasks  # a look-ahead of the whole team
 heavy = [m for m in %r if m in sys.modules]
 commands = sorted(m for m in sys.modules if m.startswith("muster.cmd_"))
 print(json.dumps([heavy, commands]))
