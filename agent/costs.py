@@ -15,7 +15,7 @@ A robot busy with a task evaluates from its current task's end point and end tim
 from __future__ import annotations
 
 from missions.model import Mission, Point, RobotType, Task, distance
-from missions.timing import MIN_SPEED, PUSH_SPEED_FACTOR, execution_time, push_way, work_distance
+from missions.timing import MIN_SPEED, execution_time, push_way, work_distance
 
 SWITCH_PENALTY = 2.0  # seconds: a new assignment must beat the current one by this much
 # seconds added to a robot's cost for a task it failed (overran its time limit, or gave it up

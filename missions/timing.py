@@ -11,7 +11,15 @@ from __future__ import annotations
 
 from .model import Mission, Task, distance
 
-PUSH_SPEED_FACTOR = 0.5  # a pushed box moves at about half the pushers' free speed
+# How fast a pushed box moves, as a fraction of its slowest pusher's free speed, measured in
+# the world (world/pushing.py) against this model. A lone pusher drives its box at 0.6 x its
+# speed but eases in at the end of each axis and walks round the box to the next face: its
+# pushes took 1.12-1.16 x the time at 0.5. Several pushers lose more, gathering in their slots
+# behind the face and forming again after each turn: 1.44-1.69 x. With 0.5 for every push,
+# `muster sim` (whose world follows this model) ran its pushes 1.5 x faster than `muster up`
+# and made the coalitions' pushes look cheap to the plans (tests/sim/test_push_fidelity.py).
+PUSH_SPEED_FACTOR = 0.44  # one pusher
+TEAM_PUSH_SPEED_FACTOR = 0.33  # two pushers or more
 MIN_SPEED = 1e-6
 STALL_AFTER = 20.0  # sim s: the fixed part of the give-up bound (CoreConfig.stall_after)
 TRAVEL_ALLOWANCE = 1.5  # x the time the drive left takes at full speed
@@ -37,13 +45,18 @@ def work_distance(mission: Mission, task: Task) -> float:
     return distance(start, end)
 
 
+def push_speed_factor(pushers: int) -> float:
+    """The box's speed over its slowest pusher's, for `pushers` pushing it together."""
+    return PUSH_SPEED_FACTOR if pushers <= 1 else TEAM_PUSH_SPEED_FACTOR
+
+
 def execution_time(mission: Mission, task: Task, speed: float) -> float:
     """Nominal time from the synchronised start to achievement, for a coalition whose slowest
     member drives at `speed`."""
     speed = max(speed, MIN_SPEED)
     d = work_distance(mission, task)
     if task.type == "push":
-        return d / (speed * PUSH_SPEED_FACTOR)
+        return d / (speed * push_speed_factor(task.reqno))
     if task.type == "inspect":
         return d / speed + task.duration * len(task.points)
     if task.type == "dwell":

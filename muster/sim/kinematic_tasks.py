@@ -24,7 +24,7 @@ from typing import Protocol
 
 from agent.classify import can_fill
 from missions.model import Mission, Point, distance
-from missions.timing import PUSH_SPEED_FACTOR, push_way
+from missions.timing import push_speed_factor, push_way
 from protocol.messages import TaskEvent
 
 from .kinematic_state import SimBody, TaskPhys
@@ -164,7 +164,7 @@ class Push(TaskKind):
             return
         tp.blocked_since = -1.0
         goal = w.m.task_end(t)
-        speed = min(w.m.robot_type(r).speed for r in workers) * PUSH_SPEED_FACTOR
+        speed = min(w.m.robot_type(r).speed for r in workers) * push_speed_factor(len(workers))
         d = 0.0 if w.m.zero_travel else push_way(w.boxes[t.object], goal)
         tp.running_since = w.now
         tp.robots = tuple(workers)
