@@ -226,12 +226,14 @@ def test_a_run_that_cannot_progress_ends_as_stalled_saying_what_is_stuck(procs, 
     stall bound, the launcher ends the run as stalled, exit 1, naming the task."""
     run_dir = tmp_path / "run"
     up = start_up(procs, run_dir, str(MISSIONS / "boxed.toml"), "--speed", "10",
-                  "--stall-timeout", "150")
+                  # Room for both give-ups: each member's stall bound is 20 s + twice the
+                  # push's nominal 18 s + its drive allowance (missions.timing.stall_bound).
+                  "--stall-timeout", "200")
     run = finish(up, run_dir)
     assert run.rc == 1, run.output
     s = run.summary
     assert s["achieved"] is False and s["makespan"] is None
-    assert s["stall_bound"] == 150  # (the report shades the stalls by it)
+    assert s["stall_bound"] == 200  # (the report shades the stalls by it)
     assert s["reason"].startswith("stalled: no task started, advanced or achieved for ")
     assert "free-crate" in s["reason"] and "gave it up" in s["reason"], s["reason"]
     stalls = [e for e in run.events if e["kind"] == "task_stalled"]
