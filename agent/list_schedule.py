@@ -14,7 +14,6 @@ import random
 import heapq
 from bisect import bisect_left, bisect_right, insort
 from itertools import accumulate
-
 from typing import TYPE_CHECKING
 
 from missions.model import Mission, Point, Task
